@@ -1,0 +1,142 @@
+//! The Earth's main magnetic field from the World Magnetic Model (WMM 2020/2025, chosen by
+//! date), and the calendar date it needs.
+
+use crate::geodesy::Geodetic;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+use world_magnetic_model::GeomagneticField;
+use world_magnetic_model::time::{Date, Month};
+use world_magnetic_model::uom::si::angle::{degree, radian};
+use world_magnetic_model::uom::si::f32::{Angle, Length};
+use world_magnetic_model::uom::si::length::meter;
+use world_magnetic_model::uom::si::magnetic_flux_density::microtesla;
+
+/// Why the magnetic model cannot answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MagneticError {
+    /// The date is not `YYYY-MM-DD` or not a real day.
+    #[error("invalid date {0:?}: expected YYYY-MM-DD")]
+    BadDate(String),
+    /// The model rejected the query (date outside the bundled models, height out of range, ...).
+    #[error("World Magnetic Model cannot evaluate {what}: {reason}")]
+    Model { what: String, reason: String },
+}
+
+/// A calendar date (UTC), as used by the magnetic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct CivilDate {
+    pub year: i32,
+    pub month: u8,
+    pub day: u8,
+}
+
+impl CivilDate {
+    fn to_wmm(self) -> Result<Date, MagneticError> {
+        let month = Month::try_from(self.month).map_err(|_| MagneticError::BadDate(self.to_string()))?;
+        Date::from_calendar_date(self.year, month, self.day)
+            .map_err(|_| MagneticError::BadDate(self.to_string()))
+    }
+}
+
+impl fmt::Display for CivilDate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:04}-{:02}-{:02}", self.year, self.month, self.day)
+    }
+}
+
+impl FromStr for CivilDate {
+    type Err = MagneticError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || MagneticError::BadDate(s.to_string());
+        let mut it = s.trim().splitn(3, '-');
+        let (y, m, d) = (it.next().ok_or_else(bad)?, it.next().ok_or_else(bad)?, it.next().ok_or_else(bad)?);
+        if y.len() != 4 || m.len() != 2 || d.len() != 2 {
+            return Err(bad());
+        }
+        let date = CivilDate {
+            year: y.parse().map_err(|_| bad())?,
+            month: m.parse().map_err(|_| bad())?,
+            day: d.parse().map_err(|_| bad())?,
+        };
+        date.to_wmm()?;
+        Ok(date)
+    }
+}
+
+impl TryFrom<String> for CivilDate {
+    type Error = MagneticError;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<CivilDate> for String {
+    fn from(d: CivilDate) -> String {
+        d.to_string()
+    }
+}
+
+/// The main field at one place and date.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MagneticField {
+    /// Flux density in NED (µT).
+    pub b_ned_ut: Vector3<f64>,
+    /// Declination: angle from true north to magnetic north, positive east (rad).
+    pub declination_rad: f64,
+    /// 1-σ uncertainty of the declination from the WMM error model (rad).
+    pub declination_sigma_rad: f64,
+}
+
+/// Evaluate the World Magnetic Model at `pos` on `date`.
+pub fn magnetic_field(pos: &Geodetic, date: CivilDate) -> Result<MagneticField, MagneticError> {
+    let what = || format!("lat {:.4}°, lon {:.4}°, h {:.0} m on {date}", pos.lat_rad.to_degrees(), pos.lon_rad.to_degrees(), pos.h_m);
+    let field = GeomagneticField::new(
+        Length::new::<meter>(pos.h_m as f32),
+        Angle::new::<radian>(pos.lat_rad as f32),
+        Angle::new::<radian>(pos.lon_rad as f32),
+        date.to_wmm()?,
+    )
+    .map_err(|e| MagneticError::Model { what: what(), reason: e.to_string() })?;
+    Ok(MagneticField {
+        b_ned_ut: Vector3::new(
+            field.x().get::<microtesla>() as f64,
+            field.y().get::<microtesla>() as f64,
+            field.z().get::<microtesla>() as f64,
+        ),
+        declination_rad: (field.declination().get::<degree>() as f64).to_radians(),
+        declination_sigma_rad: (field.declination_uncertainty().get::<degree>() as f64).to_radians(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn belgrade_field_has_expected_size_and_dip() {
+        let f = magnetic_field(&Geodetic::from_degrees(44.8, 20.45, 120.0), "2026-06-01".parse().unwrap()).unwrap();
+        let h = (f.b_ned_ut.x.powi(2) + f.b_ned_ut.y.powi(2)).sqrt();
+        // central Europe: about 22.5 µT horizontal, 42 µT down, declination a few degrees east
+        assert!((21.0..24.5).contains(&h), "{h}");
+        assert!((40.0..45.0).contains(&f.b_ned_ut.z), "{}", f.b_ned_ut.z);
+        let d = f.declination_rad.to_degrees();
+        assert!((3.0..7.0).contains(&d), "{d}");
+        assert!((f.b_ned_ut.y.atan2(f.b_ned_ut.x) - f.declination_rad).abs() < 1e-4);
+    }
+
+    #[test]
+    fn dates_are_validated() {
+        assert!("2026-02-30".parse::<CivilDate>().is_err());
+        assert!("26-1-1".parse::<CivilDate>().is_err());
+        assert_eq!("2026-06-01".parse::<CivilDate>().unwrap().to_string(), "2026-06-01");
+    }
+
+    #[test]
+    fn dates_outside_the_model_are_an_error_not_a_panic() {
+        let r = magnetic_field(&Geodetic::from_degrees(44.8, 20.45, 120.0), "1990-01-01".parse().unwrap());
+        assert!(matches!(r, Err(MagneticError::Model { .. })));
+    }
+}
