@@ -1,6 +1,6 @@
 //! Geodetic ↔ Earth-fixed conversions and local NED offsets between two positions.
 
-use crate::wgs84::{A, E2, radii};
+use crate::wgs84::{E2, radii};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
