@@ -171,8 +171,8 @@ proptest! {
                 Just("nan,1,2,3".to_string()),
                 Just("5,1,2".to_string()),
             ]), 30)) {
-        // a first good row at t = 999 makes the garbage times (−1, 5) go backwards
-        let mut text = String::from("t,mx,my,mz\n999,0,0,0\n");
+        // a first good row at t = 990 makes the garbage times (−1, 5) go backwards
+        let mut text = String::from("t,mx,my,mz\n990,0,0,0\n");
         let mut expected_bad_lines = Vec::new();
         let mut line = 2u64;
         for (i, &t) in ts.iter().enumerate() {
