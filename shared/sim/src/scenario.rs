@@ -1,0 +1,597 @@
+//! The scenario file: trajectory, place, date and every sensor parameter. Every key has the
+//! paper's value (or, where the paper gives none, a documented realistic one) as its default,
+//! so a scenario file only needs what differs. Unknown keys are errors.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use strapnav_earth::magnetic::CivilDate;
+
+/// Why a scenario cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{origin}: {message}")]
+    Invalid { origin: String, message: String },
+    #[error("unknown scenario {0:?}: give `paper` or the path of a scenario TOML file")]
+    Unknown(String),
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub scenario: General,
+    pub start: Start,
+    pub vehicle: Vehicle,
+    #[serde(rename = "checkpoint")]
+    pub checkpoints: Vec<Checkpoint>,
+    pub imu: Imu,
+    pub gps: Gps,
+    pub baro: Baro,
+    pub mag: Mag,
+}
+
+/// `[scenario]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct General {
+    pub name: String,
+    pub description: String,
+    /// The day simulated (magnetic model); written to `dataset.toml`.
+    pub date: CivilDate,
+    /// IMU output rate (Hz). GPS, baro and magnetometer rates must divide it.
+    pub imu_rate_hz: u32,
+    /// Internal integration steps per IMU interval (even): the truth and the ideal IMU are
+    /// computed at `imu_rate_hz × substeps`.
+    pub substeps: u32,
+    /// Switch every sensor error off (bias, noise, vibration, GPS/baro/mag errors): the
+    /// error-free dataset that proves the inverse mechanization.
+    pub perfect: bool,
+}
+
+/// `[start]`: where the vehicle is parked for the alignment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Start {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Ellipsoidal height (m).
+    pub h_m: f64,
+    /// Initial heading, true (deg).
+    pub yaw_deg: f64,
+    /// Road grade where the car is parked (%; positive uphill along the heading).
+    pub grade_pct: f64,
+    /// Road bank where the car is parked (deg; positive right side down).
+    pub bank_deg: f64,
+    /// Geoid undulation N (m): mean sea level is N above the ellipsoid (the barometer measures
+    /// height above mean sea level).
+    pub geoid_undulation_m: f64,
+}
+
+/// `[vehicle]`: the drive. The vehicle stands still for `alignment_s`, then follows the
+/// segments; after the last one it stands still until `end_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Vehicle {
+    /// Stationary time at the start (s).
+    pub alignment_s: f64,
+    /// Duration of the run (s); at least the alignment plus all segments.
+    pub end_s: f64,
+    /// Body roll per lateral acceleration (deg per m/s²; the body leans out of a turn).
+    pub roll_per_lateral_accel_deg: f64,
+    /// Body pitch per longitudinal acceleration (deg per m/s²; nose up when accelerating).
+    pub pitch_per_accel_deg: f64,
+    /// Largest yaw rate a segment may ask for (deg/s); keeps turns inside the gyro range.
+    pub max_yaw_rate_deg_s: f64,
+    /// Largest grade (%).
+    pub max_grade_pct: f64,
+    #[serde(rename = "segment")]
+    pub segments: Vec<Segment>,
+}
+
+/// `[[vehicle.segment]]`: over `duration_s` the speed, heading, grade and bank move from their
+/// values at the segment's start to the given end values along a smooth (C²) profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Segment {
+    pub duration_s: f64,
+    /// Horizontal speed at the segment's end (m/s).
+    pub speed_mps: f64,
+    /// Heading change over the segment (deg; positive: right turn).
+    #[serde(default)]
+    pub turn_deg: f64,
+    /// Road grade at the segment's end (%); default: unchanged.
+    #[serde(default)]
+    pub grade_pct: Option<f64>,
+    /// Road bank at the segment's end (deg); default: unchanged.
+    #[serde(default)]
+    pub bank_deg: Option<f64>,
+}
+
+/// `[[checkpoint]]`: a surveyed point, the vehicle's position at time `t`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    pub name: String,
+    pub t: f64,
+}
+
+/// `[imu]`: paper Tables 1 and 2 (body FRD axes x, y, z).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Imu {
+    /// Switch this sensor's errors (and vibration) off.
+    pub perfect: bool,
+    /// Gyro constant drift (rad/s), Table 2.
+    pub gyro_bias_rad_s: [f64; 3],
+    /// Gyro scale-factor error (fraction), Table 2.
+    pub gyro_scale_factor: [f64; 3],
+    /// Gyro white noise, angle random walk (deg/√s), Table 2.
+    pub gyro_white_deg_sqrt_s: [f64; 3],
+    /// Gyro rate random walk (deg/s/√s), Table 2; z is not given there: we use the mean of x
+    /// and y.
+    pub gyro_random_walk_deg_s_sqrt_s: [f64; 3],
+    /// Gyro misalignment / non-orthogonality: off-diagonal coupling (rad), row = output axis.
+    pub gyro_misalignment_rad: [[f64; 3]; 3],
+    /// Gyro measurement range ± (deg/s).
+    pub gyro_range_deg_s: f64,
+    /// Accelerometer bias (m/s²), Table 1.
+    pub accel_bias_m_s2: [f64; 3],
+    /// Accelerometer scale-factor error (fraction), Table 1.
+    pub accel_scale_factor: [f64; 3],
+    /// Accelerometer white noise, velocity random walk (m/s/√s), Table 1.
+    pub accel_white_m_s_sqrt_s: [f64; 3],
+    /// Accelerometer bias random walk (m/s²/√s), Table 1.
+    pub accel_random_walk_m_s2_sqrt_s: [f64; 3],
+    /// Accelerometer misalignment (rad).
+    pub accel_misalignment_rad: [[f64; 3]; 3],
+    /// Accelerometer range ± (m/s²).
+    pub accel_range_m_s2: f64,
+    pub vibration: Vibration,
+}
+
+/// `[imu.vibration]`: what a car adds to its IMU. Engine: firing-frequency tones while the
+/// engine runs (the whole run); road: a broadband mix of tones that grows with speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Vibration {
+    pub enabled: bool,
+    /// Idle speed of the engine (rpm).
+    pub idle_rpm: f64,
+    /// Engine speed gained per m/s of road speed (rpm per m/s), up to `max_rpm`.
+    pub rpm_per_mps: f64,
+    pub max_rpm: f64,
+    /// Cylinders of a four-stroke engine: firing frequency = rpm/60 × cylinders/2.
+    pub cylinders: u32,
+    /// Engine tone amplitude of the specific force at idle (m/s²), per axis; grows ∝ rpm/idle.
+    pub engine_accel_m_s2: [f64; 3],
+    /// Engine tone amplitude of the angular rate at idle (deg/s).
+    pub engine_gyro_deg_s: [f64; 3],
+    /// Road vibration RMS of the specific force at `road_ref_speed_mps` (m/s²); ∝ speed.
+    pub road_accel_rms_m_s2: [f64; 3],
+    /// Road vibration RMS of the angular rate at the reference speed (deg/s).
+    pub road_gyro_rms_deg_s: [f64; 3],
+    pub road_ref_speed_mps: f64,
+    /// Band of the road tones (Hz).
+    pub road_band_hz: [f64; 2],
+    /// Tones per axis in the road mix.
+    pub road_tones: u32,
+}
+
+/// `[gps]`: a 1 Hz single-frequency receiver (u-blox class, "5 m declared").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gps {
+    pub perfect: bool,
+    pub rate_hz: u32,
+    /// Correlated position error: first-order Gauss-Markov 1-σ (m), north/east/down.
+    pub position_sigma_m: [f64; 3],
+    /// Correlation time of the position error (s).
+    pub position_tau_s: f64,
+    /// White position noise 1-σ (m), NED.
+    pub position_white_m: [f64; 3],
+    /// White velocity noise 1-σ (m/s), NED.
+    pub velocity_sigma_m_s: [f64; 3],
+    /// Antenna position in the body frame FRD relative to the IMU (m).
+    pub lever_arm_m: [f64; 3],
+    /// GPS removed over these windows [from, to) (s): no fixes inside.
+    pub outages: Vec<[f64; 2]>,
+    /// How an outage appears in gps.csv: `gap` (no rows) or `no-fix` (rows with fix = 0).
+    pub outage_rows: OutageRows,
+}
+
+/// Representation of an outage in `gps.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutageRows {
+    Gap,
+    NoFix,
+}
+
+/// `[baro]`: BMP180 through the standard atmosphere.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Baro {
+    pub perfect: bool,
+    pub rate_hz: u32,
+    /// Absolute pressure offset (Pa); the BMP180 allows up to ±200.
+    pub offset_pa: f64,
+    /// Slow pressure change from weather and sensor drift (Pa/s).
+    pub drift_pa_per_s: f64,
+    /// White pressure noise 1-σ (Pa).
+    pub noise_pa: f64,
+    /// Output resolution (Pa).
+    pub quantum_pa: f64,
+    /// Air temperature minus the standard atmosphere's at that height (°C).
+    pub temperature_offset_c: f64,
+    /// Temperature resolution (°C).
+    pub temperature_quantum_c: f64,
+}
+
+/// `[mag]`: TCM2-50 three-axis magnetometer, body FRD.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mag {
+    pub perfect: bool,
+    pub rate_hz: u32,
+    /// White noise 1-σ per axis (µT).
+    pub noise_ut: f64,
+    /// Hard-iron offset (µT), body FRD.
+    pub hard_iron_ut: [f64; 3],
+    /// Soft-iron matrix (dimensionless; identity = none), applied before the hard iron.
+    pub soft_iron: [[f64; 3]; 3],
+    /// Output resolution (µT).
+    pub quantum_ut: f64,
+}
+
+impl Default for General {
+    fn default() -> Self {
+        Self {
+            name: "paper".into(),
+            description: "The paper's experiment: 6 min stationary alignment, then 9 min of driving with turns, \
+                          a stop and a height profile down-up-back, GPS removed five times"
+                .into(),
+            date: CivilDate { year: 2026, month: 6, day: 1 },
+            imu_rate_hz: 100,
+            substeps: 10,
+            perfect: false,
+        }
+    }
+}
+
+impl Default for Start {
+    fn default() -> Self {
+        // a road near Belgrade (the paper's authors' city), parked on a slight slope and bank
+        Self {
+            lat_deg: 44.7866,
+            lon_deg: 20.4489,
+            h_m: 160.0,
+            yaw_deg: 35.0,
+            grade_pct: 1.2,
+            bank_deg: -0.8,
+            geoid_undulation_m: 44.5,
+        }
+    }
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        // (duration s, end speed m/s, turn deg, end grade %): down to −11.6 m, up to +12.5 m
+        // at t = 568 s, back to the start height; a 10 s stop at 474 s; the outages fall on turns.
+        const ROUTE: &[(f64, f64, f64, f64)] = &[
+            (15.0, 10.0, 0.0, -2.0),
+            (30.0, 12.0, 0.0, -3.0),
+            (12.0, 9.0, 90.0, 0.0),
+            (30.0, 14.0, 0.0, 0.0),
+            (12.0, 11.0, -60.0, 0.0),
+            (15.0, 0.0, 0.0, 0.0),
+            (10.0, 0.0, 0.0, 0.0),
+            (12.0, 11.0, 0.0, 3.0),
+            (30.0, 13.0, 0.0, 4.0),
+            (12.0, 10.0, 90.0, 3.0),
+            (30.0, 14.0, 0.0, 0.0),
+            (32.0, 14.0, 0.0, -1.0),
+            (15.0, 12.0, -45.0, -1.5),
+            (15.0, 10.0, 70.0, -1.5),
+            (30.0, 15.0, 0.0, -1.0),
+            (30.0, 15.0, 0.0, 0.0),
+            (10.0, 13.0, -40.0, 0.0),
+            (10.0, 13.0, 40.0, 0.0),
+            (30.0, 8.0, 0.0, 1.0),
+            (30.0, 12.0, 0.0, 1.0),
+            (20.0, 12.0, 0.0, 0.0),
+            (12.0, 9.0, -90.0, 0.0),
+            (28.0, 13.0, 0.0, -1.0),
+            (15.0, 11.0, 60.0, -1.0),
+            (10.0, 12.0, 0.0, 0.0),
+            (15.0, 10.0, -80.0, 0.0),
+            (15.0, 8.0, 0.0, 0.0),
+            (12.0, 0.0, 0.0, 0.0),
+        ];
+        Self {
+            alignment_s: 360.0,
+            end_s: 900.0,
+            roll_per_lateral_accel_deg: 0.5,
+            pitch_per_accel_deg: 0.3,
+            max_yaw_rate_deg_s: 18.0,
+            max_grade_pct: 15.0,
+            segments: ROUTE
+                .iter()
+                .map(|&(duration_s, speed_mps, turn_deg, grade)| Segment {
+                    duration_s,
+                    speed_mps,
+                    turn_deg,
+                    grade_pct: Some(grade),
+                    bank_deg: None,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            scenario: General::default(),
+            start: Start::default(),
+            vehicle: Vehicle::default(),
+            checkpoints: [("CP1", 445.0), ("CP2", 560.0), ("CP3", 690.0), ("CP4", 850.0)]
+                .iter()
+                .map(|&(n, t)| Checkpoint { name: n.into(), t })
+                .collect(),
+            imu: Imu::default(),
+            gps: Gps::default(),
+            baro: Baro::default(),
+            mag: Mag::default(),
+        }
+    }
+}
+
+const NO_MISALIGNMENT: [[f64; 3]; 3] = [[0.0; 3]; 3];
+
+impl Default for Imu {
+    fn default() -> Self {
+        Self {
+            perfect: false,
+            gyro_bias_rad_s: [9e-3, 5.075e-3, 6.515e-3],
+            gyro_scale_factor: [-6.49e-2, -4.99e-3, 1.72e-2],
+            gyro_white_deg_sqrt_s: [9.79e-4, 1.3e-2, 7.9e-4],
+            gyro_random_walk_deg_s_sqrt_s: [8.4e-3, 8.71e-3, 8.555e-3],
+            gyro_misalignment_rad: NO_MISALIGNMENT,
+            gyro_range_deg_s: 20.0,
+            accel_bias_m_s2: [-7.17e-3, -7.506e-3, 8.25e-2],
+            accel_scale_factor: [-1.03e-3, -4.49e-3, -5.88e-3],
+            accel_white_m_s_sqrt_s: [6.14e-4, 7.34e-4, 2.18e-3],
+            accel_random_walk_m_s2_sqrt_s: [6.48e-4, 5.73e-4, 1.94e-3],
+            accel_misalignment_rad: NO_MISALIGNMENT,
+            accel_range_m_s2: 20.0,
+            vibration: Vibration::default(),
+        }
+    }
+}
+
+impl Default for Vibration {
+    fn default() -> Self {
+        // a petrol four-cylinder car: idle 800 rpm → 26.7 Hz firing tone; road vibration
+        // ~0.4 m/s² RMS vertical at 15 m/s (body bounce to wheel hop, 1–25 Hz)
+        Self {
+            enabled: true,
+            idle_rpm: 800.0,
+            rpm_per_mps: 110.0,
+            max_rpm: 3000.0,
+            cylinders: 4,
+            engine_accel_m_s2: [0.04, 0.05, 0.10],
+            engine_gyro_deg_s: [0.05, 0.04, 0.02],
+            road_accel_rms_m_s2: [0.15, 0.20, 0.40],
+            road_gyro_rms_deg_s: [0.35, 0.40, 0.15],
+            road_ref_speed_mps: 15.0,
+            road_band_hz: [1.0, 25.0],
+            road_tones: 24,
+        }
+    }
+}
+
+impl Default for Gps {
+    fn default() -> Self {
+        Self {
+            perfect: false,
+            rate_hz: 1,
+            position_sigma_m: [2.0, 2.0, 3.5],
+            position_tau_s: 60.0,
+            position_white_m: [0.3, 0.3, 0.5],
+            velocity_sigma_m_s: [0.07, 0.07, 0.10],
+            lever_arm_m: [0.0, 0.0, 0.0],
+            outages: vec![[620.0, 625.0], [700.0, 705.0], [795.0, 800.0], [840.0, 850.0], [860.0, 885.0]],
+            outage_rows: OutageRows::Gap,
+        }
+    }
+}
+
+impl Default for Baro {
+    fn default() -> Self {
+        Self {
+            perfect: false,
+            rate_hz: 25,
+            offset_pa: 120.0,
+            drift_pa_per_s: 0.01,
+            noise_pa: 3.0,
+            quantum_pa: 1.0,
+            temperature_offset_c: 7.0,
+            temperature_quantum_c: 0.1,
+        }
+    }
+}
+
+impl Default for Mag {
+    fn default() -> Self {
+        Self {
+            perfect: false,
+            rate_hz: 10,
+            noise_ut: 0.1,
+            hard_iron_ut: [0.8, -0.5, 0.4],
+            soft_iron: [[1.02, 0.015, 0.0], [0.015, 0.985, 0.0], [0.0, 0.0, 1.0]],
+            quantum_ut: 0.01,
+        }
+    }
+}
+
+impl Scenario {
+    /// The paper's scenario (all defaults).
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// `paper`, or a path to a scenario TOML file.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if name_or_path == "paper" {
+            return Ok(Self::paper());
+        }
+        let path = Path::new(name_or_path);
+        if !path.is_file() {
+            return Err(ScenarioError::Unknown(name_or_path.to_string()));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Read { path: name_or_path.to_string(), source })?;
+        Self::from_toml(&text, name_or_path)
+    }
+
+    /// Parse a scenario and validate it; `origin` names the source in messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario =
+            toml::from_str(text).map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string() })?;
+        s.validate(origin)?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML (what `sim` writes beside the dataset, for reproduction).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Time of the last IMU sample (s).
+    pub fn duration_s(&self) -> f64 {
+        self.vehicle.end_s
+    }
+
+    /// Check everything that the simulation relies on.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let bad = |message: String| Err(ScenarioError::Invalid { origin: origin.to_string(), message });
+        let g = &self.scenario;
+        if g.imu_rate_hz == 0 || g.imu_rate_hz > 10_000 {
+            return bad(format!("scenario.imu_rate_hz = {} must be in 1..=10000", g.imu_rate_hz));
+        }
+        if g.substeps < 2 || g.substeps % 2 != 0 || g.substeps > 100 {
+            return bad(format!("scenario.substeps = {} must be even and in 2..=100", g.substeps));
+        }
+        for (name, rate) in [("gps", self.gps.rate_hz), ("baro", self.baro.rate_hz), ("mag", self.mag.rate_hz)] {
+            if rate == 0 || g.imu_rate_hz % rate != 0 {
+                return bad(format!("{name}.rate_hz = {rate} must divide scenario.imu_rate_hz = {}", g.imu_rate_hz));
+            }
+        }
+        let st = &self.start;
+        if !(-85.0..=85.0).contains(&st.lat_deg) || !(-180.0..=180.0).contains(&st.lon_deg) {
+            return bad(format!("start position {}°, {}° is outside ±85° latitude, ±180° longitude", st.lat_deg, st.lon_deg));
+        }
+        if !(-400.0..=8000.0).contains(&st.h_m) {
+            return bad(format!("start.h_m = {} is outside −400..8000 m", st.h_m));
+        }
+        let v = &self.vehicle;
+        if !(v.alignment_s >= 0.0) {
+            return bad("vehicle.alignment_s must be ≥ 0".into());
+        }
+        let driving: f64 = v.segments.iter().map(|s| s.duration_s).sum();
+        if !(v.end_s + 1e-9 >= v.alignment_s + driving) {
+            return bad(format!(
+                "vehicle.end_s = {} is shorter than the alignment ({} s) plus the segments ({driving} s)",
+                v.end_s, v.alignment_s
+            ));
+        }
+        let mut speed = 0.0f64;
+        let mut grade = st.grade_pct;
+        for (i, s) in v.segments.iter().enumerate() {
+            let n = i + 1;
+            if !(s.duration_s > 0.0) {
+                return bad(format!("vehicle.segment {n}: duration_s must be > 0"));
+            }
+            if !(s.speed_mps >= 0.0 && s.speed_mps <= 70.0) {
+                return bad(format!("vehicle.segment {n}: speed_mps = {} outside 0..70", s.speed_mps));
+            }
+            // smootherstep peak rate is 1.875 × the mean rate
+            let peak_yaw = 1.875 * s.turn_deg.abs() / s.duration_s;
+            if peak_yaw > v.max_yaw_rate_deg_s {
+                return bad(format!(
+                    "vehicle.segment {n}: turn of {}° in {} s peaks at {peak_yaw:.1}°/s, above vehicle.max_yaw_rate_deg_s = {}",
+                    s.turn_deg, s.duration_s, v.max_yaw_rate_deg_s
+                ));
+            }
+            if s.turn_deg != 0.0 && speed.min(s.speed_mps) < 1.0 {
+                return bad(format!("vehicle.segment {n}: a turn needs the vehicle moving (≥ 1 m/s) at both ends"));
+            }
+            let g1 = s.grade_pct.unwrap_or(grade);
+            if g1.abs() > v.max_grade_pct {
+                return bad(format!("vehicle.segment {n}: grade {g1}% exceeds vehicle.max_grade_pct"));
+            }
+            speed = s.speed_mps;
+            grade = g1;
+        }
+        for c in &self.checkpoints {
+            if !(c.t >= 0.0 && c.t <= v.end_s) || c.name.is_empty() || c.name.contains(',') {
+                return bad(format!("checkpoint {:?} at t = {}: needs a name without commas and 0 ≤ t ≤ end_s", c.name, c.t));
+            }
+        }
+        for w in &self.gps.outages {
+            if !(w[0] < w[1]) {
+                return bad(format!("gps.outages: window {w:?} must have from < to"));
+            }
+        }
+        if !(self.gps.position_tau_s > 0.0) {
+            return bad("gps.position_tau_s must be > 0".into());
+        }
+        if self.imu.gyro_range_deg_s <= 0.0 || self.imu.accel_range_m_s2 <= 0.0 {
+            return bad("imu ranges must be > 0".into());
+        }
+        let vib = &self.imu.vibration;
+        if vib.enabled && (vib.idle_rpm <= 0.0 || vib.cylinders == 0 || vib.road_ref_speed_mps <= 0.0 || !(vib.road_band_hz[0] > 0.0 && vib.road_band_hz[0] < vib.road_band_hz[1])) {
+            return bad("imu.vibration: idle_rpm, cylinders, road_ref_speed_mps must be > 0 and road_band_hz ascending".into());
+        }
+        if self.baro.quantum_pa < 0.0 || self.mag.quantum_ut < 0.0 || self.baro.temperature_quantum_c < 0.0 {
+            return bad("quantum values must be ≥ 0".into());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_paper_scenario_is_valid_and_survives_a_toml_round_trip() {
+        let s = Scenario::paper();
+        s.validate("paper").unwrap();
+        let back = Scenario::from_toml(&s.to_toml(), "round trip").unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn a_file_needs_only_what_differs() {
+        let s = Scenario::from_toml("[gps]\nrate_hz = 5\n[start]\nlat_deg = 10.0\n", "x.toml").unwrap();
+        assert_eq!(s.gps.rate_hz, 5);
+        assert_eq!(s.start.lat_deg, 10.0);
+        assert_eq!(s.imu, Imu::default());
+    }
+
+    #[test]
+    fn unknown_keys_and_impossible_values_are_named() {
+        let e = Scenario::from_toml("[gps]\nrate = 5\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("x.toml") && e.contains("rate"), "{e}");
+        let e = Scenario::from_toml("[gps]\nrate_hz = 3\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("must divide"), "{e}");
+        let text = "[vehicle]\nsegment = [{ duration_s = 2.0, speed_mps = 10.0, turn_deg = 90.0 }]\n";
+        let e = Scenario::from_toml(text, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("segment 1"), "{e}");
+    }
+}
