@@ -52,7 +52,8 @@ impl Triad {
         }
         clip /= nodes.len().max(1) as f64;
         let noise = Vector3::new(gauss(rng), gauss(rng), gauss(rng)).component_mul(&self.white);
-        let out = clean + clip + noise;
+        // the digital output cannot leave the range either
+        let out = (clean + clip + noise).map(|v| v.clamp(-self.range, self.range));
         let step = Vector3::new(gauss(rng), gauss(rng), gauss(rng)).component_mul(&self.walk);
         self.bias += step;
         out
