@@ -26,11 +26,7 @@ impl Geodetic {
         let (_, r_n) = radii(self.lat_rad);
         let (sl, cl) = self.lat_rad.sin_cos();
         let (so, co) = self.lon_rad.sin_cos();
-        Vector3::new(
-            (r_n + self.h_m) * cl * co,
-            (r_n + self.h_m) * cl * so,
-            (r_n * (1.0 - E2) + self.h_m) * sl,
-        )
+        Vector3::new((r_n + self.h_m) * cl * co, (r_n + self.h_m) * cl * so, (r_n * (1.0 - E2) + self.h_m) * sl)
     }
 
     /// From ECEF coordinates (m); iterative, converged to well below a micrometre.
@@ -53,9 +49,15 @@ impl Geodetic {
         let (sl, cl) = self.lat_rad.sin_cos();
         let (so, co) = self.lon_rad.sin_cos();
         Matrix3::new(
-            -sl * co, -sl * so, cl, //
-            -so, co, 0.0, //
-            -cl * co, -cl * so, -sl,
+            -sl * co,
+            -sl * so,
+            cl, //
+            -so,
+            co,
+            0.0, //
+            -cl * co,
+            -cl * so,
+            -sl,
         )
     }
 }

@@ -14,6 +14,4 @@ pub mod wgs84;
 
 pub use geodesy::{Geodetic, ned_offset, offset_geodetic};
 pub use gravity::normal_gravity;
-pub use wgs84::{
-    OMEGA_IE, earth_rate_ned, position_rate, radii, transport_rate_ned,
-};
+pub use wgs84::{OMEGA_IE, earth_rate_ned, position_rate, radii, transport_rate_ned};

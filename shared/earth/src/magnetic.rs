@@ -36,8 +36,7 @@ pub struct CivilDate {
 impl CivilDate {
     fn to_wmm(self) -> Result<Date, MagneticError> {
         let month = Month::try_from(self.month).map_err(|_| MagneticError::BadDate(self.to_string()))?;
-        Date::from_calendar_date(self.year, month, self.day)
-            .map_err(|_| MagneticError::BadDate(self.to_string()))
+        Date::from_calendar_date(self.year, month, self.day).map_err(|_| MagneticError::BadDate(self.to_string()))
     }
 }
 
@@ -92,7 +91,14 @@ pub struct MagneticField {
 
 /// Evaluate the World Magnetic Model at `pos` on `date`.
 pub fn magnetic_field(pos: &Geodetic, date: CivilDate) -> Result<MagneticField, MagneticError> {
-    let what = || format!("lat {:.4}°, lon {:.4}°, h {:.0} m on {date}", pos.lat_rad.to_degrees(), pos.lon_rad.to_degrees(), pos.h_m);
+    let what = || {
+        format!(
+            "lat {:.4}°, lon {:.4}°, h {:.0} m on {date}",
+            pos.lat_rad.to_degrees(),
+            pos.lon_rad.to_degrees(),
+            pos.h_m
+        )
+    };
     let field = GeomagneticField::new(
         Length::new::<meter>(pos.h_m as f32),
         Angle::new::<radian>(pos.lat_rad as f32),

@@ -34,21 +34,13 @@ pub fn earth_rate_ned(lat_rad: f64) -> Vector3<f64> {
 /// from latitude (rad), ellipsoidal height (m) and NED velocity (m/s).
 pub fn transport_rate_ned(lat_rad: f64, h_m: f64, v_ned: &Vector3<f64>) -> Vector3<f64> {
     let (r_m, r_n) = radii(lat_rad);
-    Vector3::new(
-        v_ned.y / (r_n + h_m),
-        -v_ned.x / (r_m + h_m),
-        -v_ned.y * lat_rad.tan() / (r_n + h_m),
-    )
+    Vector3::new(v_ned.y / (r_n + h_m), -v_ned.x / (r_m + h_m), -v_ned.y * lat_rad.tan() / (r_n + h_m))
 }
 
 /// Time derivative of geodetic position [φ̇, λ̇, ḣ] (rad/s, rad/s, m/s) for NED velocity (m/s).
 pub fn position_rate(lat_rad: f64, h_m: f64, v_ned: &Vector3<f64>) -> Vector3<f64> {
     let (r_m, r_n) = radii(lat_rad);
-    Vector3::new(
-        v_ned.x / (r_m + h_m),
-        v_ned.y / ((r_n + h_m) * lat_rad.cos()),
-        -v_ned.z,
-    )
+    Vector3::new(v_ned.x / (r_m + h_m), v_ned.y / ((r_n + h_m) * lat_rad.cos()), -v_ned.z)
 }
 
 #[cfg(test)]

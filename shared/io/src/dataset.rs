@@ -76,7 +76,8 @@ impl Dataset {
         if !path.is_file() {
             return Err(DatasetError::MissingFile { dir: dir.to_path_buf(), file: MANIFEST });
         }
-        let text = std::fs::read_to_string(&path).map_err(|source| DatasetError::Read { path: path.clone(), source })?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|source| DatasetError::Read { path: path.clone(), source })?;
         let meta = parse_manifest(&path, &text)?;
         for file in [ImuRow::FILE_NAME, GpsRow::FILE_NAME] {
             if !dir.join(file).is_file() {
@@ -146,10 +147,8 @@ impl Dataset {
 pub fn parse_manifest(path: &Path, text: &str) -> Result<DatasetMeta, DatasetError> {
     let bad = |message: String| DatasetError::Manifest { path: path.to_path_buf(), message };
     let table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.to_string()))?;
-    let dataset = table
-        .get("dataset")
-        .and_then(|d| d.as_table())
-        .ok_or_else(|| bad("missing [dataset] table".into()))?;
+    let dataset =
+        table.get("dataset").and_then(|d| d.as_table()).ok_or_else(|| bad("missing [dataset] table".into()))?;
     match dataset.get("format") {
         None => return Err(bad("[dataset] lacks the required key `format`".into())),
         Some(toml::Value::Integer(FORMAT_VERSION)) => {}

@@ -19,7 +19,5 @@ pub mod writer;
 
 pub use dataset::{Dataset, DatasetError, DatasetMeta, FORMAT_VERSION};
 pub use reader::{BadRow, BadRowReason, BadRowSummary, CsvError, CsvReader, Fields, Record};
-pub use records::{
-    BaroRow, CheckpointRow, GpsFixData, GpsRow, ImuRow, MagRow, Mode, SolutionRow, TruthRow,
-};
+pub use records::{BaroRow, CheckpointRow, GpsFixData, GpsRow, ImuRow, MagRow, Mode, SolutionRow, TruthRow};
 pub use writer::CsvWriter;

@@ -128,9 +128,8 @@ impl<'a> Fields<'a> {
         if text.is_empty() {
             return Ok(None);
         }
-        let v: f64 = text
-            .parse()
-            .map_err(|_| BadRowReason::Unparsable { column: self.column(i), text: text.to_string() })?;
+        let v: f64 =
+            text.parse().map_err(|_| BadRowReason::Unparsable { column: self.column(i), text: text.to_string() })?;
         if !v.is_finite() {
             return Err(BadRowReason::NonFinite { column: self.column(i) });
         }
@@ -216,10 +215,11 @@ impl<R: Record> CsvReader<R> {
     fn next_content_line(&mut self) -> Result<bool, CsvError> {
         loop {
             self.buf.clear();
-            let n = self
-                .input
-                .read_until(b'\n', &mut self.buf)
-                .map_err(|source| CsvError::Read { path: self.path.clone(), line: self.line_no + 1, source })?;
+            let n = self.input.read_until(b'\n', &mut self.buf).map_err(|source| CsvError::Read {
+                path: self.path.clone(),
+                line: self.line_no + 1,
+                source,
+            })?;
             if n == 0 {
                 return Ok(false);
             }
@@ -268,20 +268,17 @@ impl<R: Record> CsvReader<R> {
     fn parse_current(&self) -> Result<R, BadRowReason> {
         let line = std::str::from_utf8(&self.buf).map_err(|_| BadRowReason::NotUtf8)?;
         let raw: Vec<&str> = line.split(',').map(str::trim).collect();
-        let values: Vec<&str> = self
-            .column_pos
-            .iter()
-            .map(|p| p.and_then(|p| raw.get(p).copied()).unwrap_or(""))
-            .collect();
+        let values: Vec<&str> =
+            self.column_pos.iter().map(|p| p.and_then(|p| raw.get(p).copied()).unwrap_or("")).collect();
         let row = R::parse(&Fields::new(R::COLUMNS, &values))?;
         let t = row.t();
         if !t.is_finite() {
             return Err(BadRowReason::NonFinite { column: "t" });
         }
-        if let Some(previous) = self.last_t {
-            if t <= previous {
-                return Err(BadRowReason::TimeNotIncreasing { t, previous });
-            }
+        if let Some(previous) = self.last_t
+            && t <= previous
+        {
+            return Err(BadRowReason::TimeNotIncreasing { t, previous });
         }
         Ok(row)
     }

@@ -95,18 +95,14 @@ pub struct GpsRow {
 
 impl Record for GpsRow {
     const FILE_NAME: &'static str = "gps.csv";
-    const COLUMNS: &'static [&'static str] =
-        &["t", "lat", "lon", "h", "vn", "ve", "vd", "hacc", "vacc", "sacc", "fix"];
+    const COLUMNS: &'static [&'static str] = &["t", "lat", "lon", "h", "vn", "ve", "vd", "hacc", "vacc", "sacc", "fix"];
     fn parse(f: &Fields<'_>) -> Result<Self, BadRowReason> {
         let t = f.f64(0)?;
         let fix = match f.get(10) {
             "0" => None,
             "1" => {
-                let vel = if f.is_empty(4) && f.is_empty(5) && f.is_empty(6) {
-                    None
-                } else {
-                    Some(vec3(f, 4, VEL_M_S)?)
-                };
+                let vel =
+                    if f.is_empty(4) && f.is_empty(5) && f.is_empty(6) { None } else { Some(vec3(f, 4, VEL_M_S)?) };
                 Some(GpsFixData {
                     lat_deg: f.f64_in(1, -90.0, 90.0)?,
                     lon_deg: f.f64_in(2, -180.0, 360.0)?,
@@ -222,8 +218,7 @@ pub struct TruthRow {
 
 impl Record for TruthRow {
     const FILE_NAME: &'static str = "truth.csv";
-    const COLUMNS: &'static [&'static str] =
-        &["t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw"];
+    const COLUMNS: &'static [&'static str] = &["t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw"];
     fn parse(f: &Fields<'_>) -> Result<Self, BadRowReason> {
         Ok(Self {
             t: f.f64(0)?,
@@ -357,8 +352,8 @@ pub struct SolutionRow {
 impl Record for SolutionRow {
     const FILE_NAME: &'static str = "solution.csv";
     const COLUMNS: &'static [&'static str] = &[
-        "t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw", "mode", "std_n", "std_e",
-        "std_d", "std_vn", "std_ve", "std_vd",
+        "t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw", "mode", "std_n", "std_e", "std_d", "std_vn",
+        "std_ve", "std_vd",
     ];
     fn parse(f: &Fields<'_>) -> Result<Self, BadRowReason> {
         let mode = f.get(10).parse().map_err(|message| BadRowReason::Invalid { column: "mode", message })?;

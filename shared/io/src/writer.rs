@@ -61,11 +61,8 @@ impl<R: Record, W: Write> CsvWriter<R, W> {
 pub fn push_f64(out: &mut String, x: f64) {
     let a = x.abs();
     // `{}` is shortest round-trip but never uses an exponent; switch for very small/large values
-    let _ = if x == 0.0 || (1e-5..1e16).contains(&a) || !x.is_finite() {
-        write!(out, "{x}")
-    } else {
-        write!(out, "{x:e}")
-    };
+    let _ =
+        if x == 0.0 || (1e-5..1e16).contains(&a) || !x.is_finite() { write!(out, "{x}") } else { write!(out, "{x:e}") };
 }
 
 /// Append `,` then `x`.

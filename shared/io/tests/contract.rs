@@ -19,7 +19,8 @@ fn write_rows<R: Record>(rows: &[R]) -> String {
 
 #[test]
 fn columns_in_any_order_with_extras_and_comments() {
-    let text = "# made by hand\naz,extra,t,gx,gy,gz,ax,ay\n\n-9.8,foo,0.01,1,2,3,4,5\n# later\n-9.7, bar ,0.02,1,2,3,4,5\n";
+    let text =
+        "# made by hand\naz,extra,t,gx,gy,gz,ax,ay\n\n-9.8,foo,0.01,1,2,3,4,5\n# later\n-9.7, bar ,0.02,1,2,3,4,5\n";
     let (rows, s) = read_str::<ImuRow>(text);
     assert_eq!(s.bad, 0);
     assert_eq!(rows.len(), 2);
@@ -67,9 +68,8 @@ fn a_stray_quote_or_binary_garbage_spoils_only_its_own_line() {
 
 #[test]
 fn missing_or_duplicated_columns_are_file_errors_naming_the_column() {
-    let e = CsvReader::<BaroRow>::from_reader("baro.csv", Cursor::new(b"t,pressure\n1,100000\n".to_vec()))
-        .err()
-        .unwrap();
+    let e =
+        CsvReader::<BaroRow>::from_reader("baro.csv", Cursor::new(b"t,pressure\n1,100000\n".to_vec())).err().unwrap();
     assert!(e.to_string().contains("baro.csv") && e.to_string().contains("`temperature`"), "{e}");
     let e = CsvReader::<BaroRow>::from_reader("baro.csv", Cursor::new(b"t,t,pressure,temperature\n".to_vec()))
         .err()
@@ -112,10 +112,13 @@ fn finite() -> impl Strategy<Value = f64> {
 fn times(n: usize) -> impl Strategy<Value = Vec<f64>> {
     proptest::collection::vec(1e-6f64..10.0, n).prop_map(|steps| {
         let mut t = -5.0;
-        steps.into_iter().map(|d| {
-            t += d;
-            t
-        }).collect()
+        steps
+            .into_iter()
+            .map(|d| {
+                t += d;
+                t
+            })
+            .collect()
     })
 }
 
@@ -177,7 +180,7 @@ proptest! {
         let mut line = 2u64;
         for (i, &t) in ts.iter().enumerate() {
             if let Some(g) = &garbage[i] {
-                let g = g.replace('\n', " ").replace('\r', " ");
+                let g = g.replace(['\n', '\r'], " ");
                 line += 1;
                 text.push_str(&g);
                 text.push('\n');

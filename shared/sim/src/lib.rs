@@ -20,9 +20,7 @@ use sensors::gps::GpsModel;
 use sensors::imu::ImuModel;
 use sensors::mag::MagModel;
 use strapnav_earth::magnetic::MagneticError;
-use strapnav_io::{
-    BaroRow, CheckpointRow, Dataset, DatasetError, DatasetMeta, GpsRow, ImuRow, MagRow, TruthRow,
-};
+use strapnav_io::{BaroRow, CheckpointRow, Dataset, DatasetError, DatasetMeta, GpsRow, ImuRow, MagRow, TruthRow};
 use truth::{TruthGenerator, TruthState};
 
 /// Why a simulation failed.
@@ -126,15 +124,15 @@ impl Simulation {
             _ => None,
         };
         let gps = match &mut self.gps {
-            Some((m, every)) if k % *every == 0 => m.measure(&state),
+            Some((m, every)) if k.is_multiple_of(*every) => m.measure(&state),
             _ => None,
         };
         let baro = match &mut self.baro {
-            Some((m, every)) if k % *every == 0 => Some(m.measure(&state)),
+            Some((m, every)) if k.is_multiple_of(*every) => Some(m.measure(&state)),
             _ => None,
         };
         let mag = match &mut self.mag {
-            Some((m, every)) if k % *every == 0 => Some(m.measure(&state)?),
+            Some((m, every)) if k.is_multiple_of(*every) => Some(m.measure(&state)?),
             _ => None,
         };
         Ok(Some(Epoch { t: state.t, truth: truth_row(&state), imu, gps, baro, mag }))
@@ -253,12 +251,19 @@ pub fn write_dataset(
         prev_yaw = Some(e.truth.yaw_deg);
         prev = Some(e.truth);
         k += 1;
-        if k % 10_000 == 0 {
+        if k.is_multiple_of(10_000) {
             progress(k, total);
         }
     }
     progress(total, total);
-    for r in [imu.finish().map(drop), gps.finish().map(drop), baro.finish().map(drop), mag.finish().map(drop), truth.finish().map(drop), cps.finish().map(drop)] {
+    for r in [
+        imu.finish().map(drop),
+        gps.finish().map(drop),
+        baro.finish().map(drop),
+        mag.finish().map(drop),
+        truth.finish().map(drop),
+        cps.finish().map(drop),
+    ] {
         r.map_err(DatasetError::from)?;
     }
     Ok(sum)

@@ -2,6 +2,9 @@
 //! paper's value (or, where the paper gives none, a documented realistic one) as its default,
 //! so a scenario file only needs what differs. Unknown keys are errors.
 
+// validation writes `!(x > 0.0)` on purpose: a NaN must fail it
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use strapnav_earth::magnetic::CivilDate;
@@ -460,8 +463,8 @@ impl Scenario {
 
     /// Parse a scenario and validate it; `origin` names the source in messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario =
-            toml::from_str(text).map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string() })?;
+        let s: Scenario = toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string() })?;
         s.validate(origin)?;
         Ok(s)
     }
@@ -483,17 +486,20 @@ impl Scenario {
         if g.imu_rate_hz == 0 || g.imu_rate_hz > 10_000 {
             return bad(format!("scenario.imu_rate_hz = {} must be in 1..=10000", g.imu_rate_hz));
         }
-        if g.substeps < 2 || g.substeps % 2 != 0 || g.substeps > 100 {
+        if g.substeps < 2 || !g.substeps.is_multiple_of(2) || g.substeps > 100 {
             return bad(format!("scenario.substeps = {} must be even and in 2..=100", g.substeps));
         }
         for (name, rate) in [("gps", self.gps.rate_hz), ("baro", self.baro.rate_hz), ("mag", self.mag.rate_hz)] {
-            if rate == 0 || g.imu_rate_hz % rate != 0 {
+            if rate == 0 || !g.imu_rate_hz.is_multiple_of(rate) {
                 return bad(format!("{name}.rate_hz = {rate} must divide scenario.imu_rate_hz = {}", g.imu_rate_hz));
             }
         }
         let st = &self.start;
         if !(-85.0..=85.0).contains(&st.lat_deg) || !(-180.0..=180.0).contains(&st.lon_deg) {
-            return bad(format!("start position {}°, {}° is outside ±85° latitude, ±180° longitude", st.lat_deg, st.lon_deg));
+            return bad(format!(
+                "start position {}°, {}° is outside ±85° latitude, ±180° longitude",
+                st.lat_deg, st.lon_deg
+            ));
         }
         if !(-400.0..=8000.0).contains(&st.h_m) {
             return bad(format!("start.h_m = {} is outside −400..8000 m", st.h_m));
@@ -539,7 +545,10 @@ impl Scenario {
         }
         for c in &self.checkpoints {
             if !(c.t >= 0.0 && c.t <= v.end_s) || c.name.is_empty() || c.name.contains(',') {
-                return bad(format!("checkpoint {:?} at t = {}: needs a name without commas and 0 ≤ t ≤ end_s", c.name, c.t));
+                return bad(format!(
+                    "checkpoint {:?} at t = {}: needs a name without commas and 0 ≤ t ≤ end_s",
+                    c.name, c.t
+                ));
             }
         }
         for w in &self.gps.outages {
@@ -554,8 +563,15 @@ impl Scenario {
             return bad("imu ranges must be > 0".into());
         }
         let vib = &self.imu.vibration;
-        if vib.enabled && (vib.idle_rpm <= 0.0 || vib.cylinders == 0 || vib.road_ref_speed_mps <= 0.0 || !(vib.road_band_hz[0] > 0.0 && vib.road_band_hz[0] < vib.road_band_hz[1])) {
-            return bad("imu.vibration: idle_rpm, cylinders, road_ref_speed_mps must be > 0 and road_band_hz ascending".into());
+        if vib.enabled
+            && (vib.idle_rpm <= 0.0
+                || vib.cylinders == 0
+                || vib.road_ref_speed_mps <= 0.0
+                || !(vib.road_band_hz[0] > 0.0 && vib.road_band_hz[0] < vib.road_band_hz[1]))
+        {
+            return bad(
+                "imu.vibration: idle_rpm, cylinders, road_ref_speed_mps must be > 0 and road_band_hz ascending".into(),
+            );
         }
         if self.baro.quantum_pa < 0.0 || self.mag.quantum_ut < 0.0 || self.baro.temperature_quantum_c < 0.0 {
             return bad("quantum values must be ≥ 0".into());

@@ -102,7 +102,8 @@ fn error_free_dataset_integrates_back_to_the_truth_within_centimetres() {
         max_h = max_h.max(dn.hypot(de));
         max_d = max_d.max((ins.h - t.h_m).abs());
         max_v = max_v.max((ins.v - Vector3::from(t.vel_ned_m_s)).norm());
-        let c_true = Rotation3::from_euler_angles(t.roll_deg.to_radians(), t.pitch_deg.to_radians(), t.yaw_deg.to_radians());
+        let c_true =
+            Rotation3::from_euler_angles(t.roll_deg.to_radians(), t.pitch_deg.to_radians(), t.yaw_deg.to_radians());
         let q_err = ins.q_bn * UnitQuaternion::from_rotation_matrix(&c_true).inverse();
         max_att = max_att.max(q_err.angle());
     }

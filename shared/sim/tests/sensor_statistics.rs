@@ -81,6 +81,17 @@ fn imu_bias_scale_factor_and_white_noise_match_tables_1_and_2() {
         let sg = s.imu.gyro_white_deg_sqrt_s[k].to_radians() / dt.sqrt();
         let sa = s.imu.accel_white_m_s_sqrt_s[k] / dt.sqrt();
         let n = g[k].n.sqrt();
+        println!(
+            "axis {k}: gyro bias {:.4e} rad/s (table {:.4e}), white {:.3e} deg/√s (table {:.3e}); accel bias {:.4e} m/s² (table {:.4e}), white {:.3e} m/s/√s (table {:.3e})",
+            g[k].mean(),
+            s.imu.gyro_bias_rad_s[k],
+            g[k].std().to_degrees() * dt.sqrt(),
+            s.imu.gyro_white_deg_sqrt_s[k],
+            a[k].mean(),
+            s.imu.accel_bias_m_s2[k],
+            a[k].std() * dt.sqrt(),
+            s.imu.accel_white_m_s_sqrt_s[k]
+        );
         assert!((g[k].mean() - s.imu.gyro_bias_rad_s[k]).abs() < 4.0 * sg / n, "gyro {k} bias {}", g[k].mean());
         assert!((a[k].mean() - s.imu.accel_bias_m_s2[k]).abs() < 4.0 * sa / n, "accel {k} bias {}", a[k].mean());
         assert!((g[k].std() / sg - 1.0).abs() < 0.04, "gyro {k} noise {} vs {sg}", g[k].std());
@@ -99,8 +110,10 @@ fn imu_random_walk_increments_match_the_tables() {
     let mut prev: Option<([f64; 3], [f64; 3])> = None;
     lockstep(&s, 8, IMU_ONLY, |x, y| {
         if let (Some(m), Some(i)) = (&x.imu, &y.imu) {
-            let eg: [f64; 3] = std::array::from_fn(|k| m.gyro_rad_s[k] - (1.0 + s.imu.gyro_scale_factor[k]) * i.gyro_rad_s[k]);
-            let ea: [f64; 3] = std::array::from_fn(|k| m.accel_m_s2[k] - (1.0 + s.imu.accel_scale_factor[k]) * i.accel_m_s2[k]);
+            let eg: [f64; 3] =
+                std::array::from_fn(|k| m.gyro_rad_s[k] - (1.0 + s.imu.gyro_scale_factor[k]) * i.gyro_rad_s[k]);
+            let ea: [f64; 3] =
+                std::array::from_fn(|k| m.accel_m_s2[k] - (1.0 + s.imu.accel_scale_factor[k]) * i.accel_m_s2[k]);
             if let Some((pg, pa)) = prev {
                 for k in 0..3 {
                     g[k].push(eg[k] - pg[k]);
@@ -113,6 +126,13 @@ fn imu_random_walk_increments_match_the_tables() {
     for k in 0..3 {
         let wg = s.imu.gyro_random_walk_deg_s_sqrt_s[k].to_radians() * dt.sqrt();
         let wa = s.imu.accel_random_walk_m_s2_sqrt_s[k] * dt.sqrt();
+        println!(
+            "axis {k}: gyro random walk {:.3e} deg/s/√s (table {:.3e}); accel random walk {:.3e} m/s²/√s (table {:.3e})",
+            g[k].std().to_degrees() / dt.sqrt(),
+            s.imu.gyro_random_walk_deg_s_sqrt_s[k],
+            a[k].std() / dt.sqrt(),
+            s.imu.accel_random_walk_m_s2_sqrt_s[k]
+        );
         assert!((g[k].std() / wg - 1.0).abs() < 0.04, "gyro {k} walk {} vs {wg}", g[k].std());
         assert!((a[k].std() / wa - 1.0).abs() < 0.04, "accel {k} walk {} vs {wa}", a[k].std());
     }
@@ -154,6 +174,15 @@ fn gps_position_error_is_gauss_markov_correlated_not_white() {
         st.std()
     };
     let sig = s.gps.position_sigma_m;
+    println!(
+        "GPS position error σ N/E/D {:.2}/{:.2}/{:.2} m (configured {:?}), velocity σ N {:.3} m/s (configured {})",
+        std(&north),
+        std(&east),
+        std(&down),
+        sig,
+        std(&vn),
+        s.gps.velocity_sigma_m_s[0]
+    );
     // 4 h of a 60 s process: ~240 independent values, so ±15 %
     assert!((std(&north) / sig[0] - 1.0).abs() < 0.15, "north {}", std(&north));
     assert!((std(&east) / sig[1] - 1.0).abs() < 0.15, "east {}", std(&east));
@@ -178,21 +207,33 @@ fn baro_has_the_configured_offset_drift_noise_and_resolution() {
     });
     let q = s.baro.quantum_pa;
     let sigma = (s.baro.noise_pa.powi(2) + q * q / 12.0).sqrt();
+    println!(
+        "baro offset {:.2} Pa (configured {}), noise {:.2} Pa (configured {sigma:.2} with quantisation)",
+        st.mean(),
+        s.baro.offset_pa,
+        st.std()
+    );
     assert!((st.mean() - s.baro.offset_pa).abs() < 4.0 * sigma / st.n.sqrt(), "offset {}", st.mean());
     assert!((st.std() / sigma - 1.0).abs() < 0.04, "noise {}", st.std());
     assert!(quantized);
     // and the ideal barometer reads the standard atmosphere at the height above mean sea level
-    let mut b = Simulation::new(&{
-        let mut p = s.clone();
-        p.scenario.perfect = true;
-        p
-    }, 1, sensors).unwrap();
+    let mut b = Simulation::new(
+        &{
+            let mut p = s.clone();
+            p.scenario.perfect = true;
+            p
+        },
+        1,
+        sensors,
+    )
+    .unwrap();
     let e = b.next_epoch().unwrap().unwrap();
     let expect = pressure_at_altitude(s.start.h_m - s.start.geoid_undulation_m);
     assert!((e.baro.unwrap().pressure_pa - expect).abs() < 1e-9);
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn magnetometer_applies_soft_and_hard_iron_and_noise() {
     let s = parked(600.0);
     let sensors = SensorSet { imu: false, gps: false, baro: false, mag: true };
@@ -200,13 +241,15 @@ fn magnetometer_applies_soft_and_hard_iron_and_noise() {
     lockstep(&s, 4, sensors, |x, y| {
         if let (Some(m), Some(i)) = (&x.mag, &y.mag) {
             for k in 0..3 {
-                let expect: f64 = (0..3).map(|j| s.mag.soft_iron[k][j] * i.flux_ut[j]).sum::<f64>() + s.mag.hard_iron_ut[k];
+                let expect: f64 =
+                    (0..3).map(|j| s.mag.soft_iron[k][j] * i.flux_ut[j]).sum::<f64>() + s.mag.hard_iron_ut[k];
                 st[k].push(m.flux_ut[k] - expect);
             }
         }
     });
     let sigma = (s.mag.noise_ut.powi(2) + s.mag.quantum_ut.powi(2) / 12.0).sqrt();
     for (k, st) in st.iter().enumerate() {
+        println!("mag axis {k}: residual mean {:.4} µT, noise {:.4} µT (configured {sigma:.4})", st.mean(), st.std());
         assert!(st.mean().abs() < 4.0 * sigma / st.n.sqrt(), "axis {k} mean {}", st.mean());
         assert!((st.std() / sigma - 1.0).abs() < 0.05, "axis {k} noise {}", st.std());
     }
@@ -230,6 +273,7 @@ fn a_car_imu_is_never_quiet_and_vibrates_more_on_the_road() {
         }
     });
     // the engine tone (0.10 m/s² at 26.7 Hz, ×0.89 by the 10 ms averaging) gives ~0.063 RMS
+    println!("accel z vibration RMS: parked {:.3} m/s², driving > 12 m/s {:.3} m/s²", parked.std(), driving.std());
     assert!(parked.std() > 0.04 && parked.std() < 0.1, "standstill vibration {}", parked.std());
     assert!(driving.std() > 3.0 * parked.std(), "road vibration {} vs {}", driving.std(), parked.std());
 }
@@ -311,7 +355,10 @@ fn the_paper_drive_has_the_papers_shape() {
     assert!((last.t - 900.0).abs() < 1e-9);
     assert!(longest_stop >= 5.0, "a real stop: {longest_stop} s");
     assert!(moving > 480.0, "driving for {moving} s");
-    assert!(h_min < -5.0 && h_max > 5.0 && t_min < t_max, "down first ({h_min} m at {t_min} s), then up ({h_max} m at {t_max} s)");
+    assert!(
+        h_min < -5.0 && h_max > 5.0 && t_min < t_max,
+        "down first ({h_min} m at {t_min} s), then up ({h_max} m at {t_max} s)"
+    );
     assert!(end_h.abs() < 1.0, "back at the start height: {end_h} m");
     assert!(max_yaw_rate < 20.0, "turns within the gyro range: {max_yaw_rate} °/s");
     assert!(max_accel < 3.0, "car-like accelerations: {max_accel} m/s²");

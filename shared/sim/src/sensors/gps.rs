@@ -68,7 +68,8 @@ impl GpsModel {
         let w_en = transport_rate_ned(s.pos.lat_rad, s.pos.h_m, &s.kin.v_ned);
         let w_eb = s.kin.omega_nb_b() + c_bn.transpose() * w_en;
         let v = s.kin.v_ned + c_bn * w_eb.cross(&lever) + err_vel;
-        let h_sigma = ((c.position_sigma_m[0].powi(2) + c.position_white_m[0].powi(2)
+        let h_sigma = ((c.position_sigma_m[0].powi(2)
+            + c.position_white_m[0].powi(2)
             + c.position_sigma_m[1].powi(2)
             + c.position_white_m[1].powi(2))
             / 2.0)

@@ -22,7 +22,15 @@ struct Triad {
 }
 
 impl Triad {
-    fn new(sf: [f64; 3], mis: [[f64; 3]; 3], bias: [f64; 3], white_density: [f64; 3], walk_density: [f64; 3], range: f64, dt: f64) -> Self {
+    fn new(
+        sf: [f64; 3],
+        mis: [[f64; 3]; 3],
+        bias: [f64; 3],
+        white_density: [f64; 3],
+        walk_density: [f64; 3],
+        range: f64,
+        dt: f64,
+    ) -> Self {
         let mut t = Matrix3::identity() + Matrix3::from_diagonal(&Vector3::from(sf));
         for (i, row) in mis.iter().enumerate() {
             for (j, m) in row.iter().enumerate() {

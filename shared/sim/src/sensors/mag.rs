@@ -25,10 +25,10 @@ impl MagModel {
     }
 
     fn field(&mut self, s: &TruthState) -> Result<Vector3<f64>, MagneticError> {
-        if let Some((p, b)) = &self.cached {
-            if strapnav_earth::ned_offset(p, &s.pos).norm() < 1000.0 {
-                return Ok(*b);
-            }
+        if let Some((p, b)) = &self.cached
+            && strapnav_earth::ned_offset(p, &s.pos).norm() < 1000.0
+        {
+            return Ok(*b);
         }
         let b = magnetic_field(&s.pos, self.date)?.b_ned_ut;
         self.cached = Some((s.pos, b));

@@ -37,5 +37,10 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 
 /// Round `x` to a multiple of `q` (no rounding for `q` = 0).
 pub fn quantize(x: f64, q: f64) -> f64 {
-    if q > 0.0 { (x / q).round() * q } else { x }
+    if q <= 0.0 {
+        return x;
+    }
+    // divide by 1/q when that is an integer: 212 / 10 prints as 21.2, 212 × 0.1 does not
+    let inv = 1.0 / q;
+    if (inv - inv.round()).abs() < 1e-9 { (x * inv).round() / inv.round() } else { (x / q).round() * q }
 }

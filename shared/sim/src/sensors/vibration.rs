@@ -70,7 +70,8 @@ impl VibrationModel {
                 (c.engine_accel_m_s2, c.road_accel_rms_m_s2)
             };
             for axis in 0..3 {
-                let mut x = engine_amp[axis] * engine_gain * (self.engine_phase + self.engine_offsets[kind][axis]).sin();
+                let mut x =
+                    engine_amp[axis] * engine_gain * (self.engine_phase + self.engine_offsets[kind][axis]).sin();
                 if road_gain > 0.0 {
                     let mix: f64 = self.road[kind][axis]
                         .iter()

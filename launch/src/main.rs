@@ -1,0 +1,69 @@
+//! `strapnav`: the one command of the project (see the README).
+
+mod commands;
+mod progress;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "strapnav", version, about = "INS/GPS/baro/magnetometer navigation for vehicles")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a drive and write a dataset directory (truth included).
+    Sim {
+        /// `paper` (the paper's experiment) or the path of a scenario TOML file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        /// Seed of every random process: the same seed gives the same dataset.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output dataset directory (created).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Compare a solution with a dataset's truth (or its GPS) and print the paper's table.
+    Eval {
+        /// Dataset directory.
+        dataset: PathBuf,
+        /// Solution file (solution.csv).
+        solution: PathBuf,
+        /// Also write the report as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Also write plots (SVG) into this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
+    let result = match cli.command {
+        Command::Sim { scenario, seed, out } => commands::sim(&scenario, seed, &out),
+        Command::Eval { dataset, solution, json, plots } => {
+            commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("strapnav: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! The command line contract: `strapnav sim` and `strapnav eval` through the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn strapnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strapnav")).args(args).output().unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("strapnav-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A short drive: 20 s parked, a turn, a GPS outage.
+const SHORT: &str = r#"
+[scenario]
+name = "short"
+[vehicle]
+alignment_s = 20.0
+end_s = 60.0
+segment = [
+  { duration_s = 10.0, speed_mps = 10.0 },
+  { duration_s = 10.0, speed_mps = 10.0, turn_deg = 60.0 },
+  { duration_s = 10.0, speed_mps = 0.0 },
+]
+[[checkpoint]]
+name = "A"
+t = 35.0
+[gps]
+outages = [[40.0, 45.0]]
+"#;
+
+/// Write the dataset's truth as a solution (ALIGN while parked).
+fn truth_as_solution(ds: &Path, out: &Path) {
+    let truth = std::fs::read_to_string(ds.join("truth.csv")).unwrap();
+    let mut s = String::from("t,lat,lon,h,vn,ve,vd,roll,pitch,yaw,mode,std_n,std_e,std_d,std_vn,std_ve,std_vd\n");
+    for line in truth.lines().skip(1) {
+        let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+        let mode = if t < 20.0 { "ALIGN" } else { "NAV" };
+        s.push_str(&format!("{line},{mode},1,1,1,0.1,0.1,0.1\n"));
+    }
+    std::fs::write(out, s).unwrap();
+}
+
+#[test]
+fn sim_then_eval_of_the_truth_reports_zero_error_json_and_plots() {
+    let dir = temp("sim-eval");
+    let scenario = dir.join("short.toml");
+    std::fs::write(&scenario, SHORT).unwrap();
+    let ds = dir.join("ds");
+    let out =
+        strapnav(&["sim", "--scenario", scenario.to_str().unwrap(), "--seed", "3", "--out", ds.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in
+        ["dataset.toml", "imu.csv", "gps.csv", "baro.csv", "mag.csv", "truth.csv", "checkpoints.csv", "scenario.toml"]
+    {
+        assert!(ds.join(f).is_file(), "{f}");
+    }
+    // the outage is a gap in gps.csv
+    let gps = std::fs::read_to_string(ds.join("gps.csv")).unwrap();
+    assert!(gps.lines().any(|l| l.starts_with("39,")) && !gps.lines().any(|l| l.starts_with("42,")));
+
+    let sol = dir.join("solution.csv");
+    truth_as_solution(&ds, &sol);
+    let json = dir.join("report.json");
+    let plots = dir.join("plots");
+    let out = strapnav(&[
+        "eval",
+        ds.to_str().unwrap(),
+        sol.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("height error wrt start of navigation"), "{table}");
+    let report = std::fs::read_to_string(&json).unwrap();
+    assert!(report.contains("\"horizontal_rms_m\": 0.0"), "{report}");
+    for p in ["route.svg", "attitude.svg", "height.svg", "errors.svg"] {
+        let svg = std::fs::read_to_string(plots.join(p)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{p}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_same_seed_writes_the_same_bytes() {
+    let dir = temp("seed");
+    let scenario = dir.join("short.toml");
+    std::fs::write(&scenario, SHORT).unwrap();
+    for name in ["a", "b"] {
+        let out = strapnav(&[
+            "sim",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--seed",
+            "9",
+            "--out",
+            dir.join(name).to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+    }
+    for f in ["imu.csv", "gps.csv", "baro.csv", "mag.csv", "truth.csv"] {
+        assert_eq!(std::fs::read(dir.join("a").join(f)).unwrap(), std::fs::read(dir.join("b").join(f)).unwrap(), "{f}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_is_one_clear_line_and_a_failure_exit() {
+    let dir = temp("bad");
+    let scenario = dir.join("bad.toml");
+    std::fs::write(&scenario, "[gps]\nrate_hz = 3\n").unwrap();
+    let out = strapnav(&["sim", "--scenario", scenario.to_str().unwrap(), "--out", dir.join("x").to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("bad.toml") && err.contains("rate_hz"), "{err}");
+
+    let out = strapnav(&["sim", "--scenario", "nowhere", "--out", dir.join("x").to_str().unwrap()]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("unknown scenario"));
+
+    let out = strapnav(&["eval", dir.join("missing").to_str().unwrap(), "x.csv"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("missing") && err.contains("not a dataset directory"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
