@@ -230,12 +230,15 @@ impl<R: Record> CsvReader<R> {
             if self.line_no == 1 && self.buf.starts_with(&[0xEF, 0xBB, 0xBF]) {
                 self.buf.drain(..3);
             }
-            let first = self.buf.iter().position(|c| !c.is_ascii_whitespace());
-            match first {
-                None => continue,
-                Some(i) if self.buf[i] == b'#' => continue,
-                Some(_) => return Ok(true),
+            // blank and comment lines, with "blank" as fields are trimmed (Unicode whitespace)
+            let rest = match std::str::from_utf8(&self.buf) {
+                Ok(text) => text.trim_start().as_bytes(),
+                Err(_) => &self.buf[..],
+            };
+            if rest.is_empty() || rest[0] == b'#' {
+                continue;
             }
+            return Ok(true);
         }
     }
 
