@@ -57,3 +57,83 @@ pub fn eval(dataset: &Path, solution: &Path, json: Option<&Path>, plots: Option<
     }
     Ok(())
 }
+
+/// The navigation configuration: defaults, then a file, then `--filter`, then `--set`s.
+pub fn nav_config(filter: Option<&str>, config: Option<&Path>, sets: &[String]) -> Result<strapnav_nav::NavConfig> {
+    let mut cfg = match config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+            strapnav_nav::NavConfig::from_toml(&text, &p.display().to_string())?
+        }
+        None => strapnav_nav::NavConfig::default(),
+    };
+    if let Some(f) = filter {
+        cfg.filter = f.parse()?;
+    }
+    Ok(cfg.with_overrides(sets)?)
+}
+
+/// The dataset's date, or today (UTC) when it has none.
+pub fn dataset_date(ds: &strapnav_io::Dataset) -> strapnav_earth::magnetic::CivilDate {
+    ds.meta.date.unwrap_or_else(today)
+}
+
+fn today() -> strapnav_earth::magnetic::CivilDate {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    // civil-from-days (Howard Hinnant's algorithm)
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = (doy - (153 * mp + 2) / 5 + 1) as u8;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 } as u8;
+    let year = (yoe + era * 400 + i64::from(month <= 2)) as i32;
+    strapnav_earth::magnetic::CivilDate { year, month, day }
+}
+
+/// `strapnav solve`
+pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&Path>, sets: &[String]) -> Result<()> {
+    let cfg = nav_config(filter, config, sets)?;
+    let ds = strapnav_io::Dataset::open(dataset)?;
+    let date = dataset_date(&ds);
+    let total = count_lines(&ds.path_of::<strapnav_io::ImuRow>());
+    let bar = progress::bar(total, "solving");
+    let started = std::time::Instant::now();
+    let summary = strapnav_replay::solve(&ds, &cfg, date, out, |n| bar.set_position(n))
+        .with_context(|| format!("solving {}", dataset.display()))?;
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    let s = &summary.stats;
+    println!(
+        "{}: {} rows from {} IMU samples ({:?} filter) in {:.2} s ({:.0} IMU samples/s)",
+        out.join("solution.csv").display(),
+        summary.rows,
+        summary.imu_samples,
+        cfg.filter,
+        secs,
+        summary.imu_samples as f64 / secs.max(1e-9)
+    );
+    for b in summary.bad_rows.iter().filter(|b| b.bad > 0) {
+        println!("{}: {} bad rows skipped", b.file, b.bad);
+    }
+    let refused: u64 = s.refused.iter().sum();
+    if refused > 0 {
+        println!("inputs refused (imu, gps, baro, mag): {:?}; first: {}", s.refused, s.refusals.first().map(|e| e.to_string()).unwrap_or_default());
+    }
+    let e = &s.ekf;
+    println!(
+        "filter: GPS fused {} rejected {} (re-anchored {}), baro {} / {}, mag {} / {}, NHC {} / {}, ZUPT {} / {}",
+        e.gps_fused, e.gps_rejected, e.gps_resets, e.baro_fused, e.baro_rejected, e.mag_fused, e.mag_rejected, e.nhc_fused, e.nhc_rejected, e.zupt_fused, e.zupt_rejected
+    );
+    for c in &s.mode_changes {
+        println!("mode {:>9.2} s {:?}: {}", strapnav_nav::time::ns_to_s(c.t_ns), c.mode, c.reason.describe());
+    }
+    Ok(())
+}
+
+fn count_lines(path: &Path) -> u64 {
+    use std::io::BufRead;
+    std::fs::File::open(path).map(|f| std::io::BufReader::new(f).split(b'\n').count() as u64).unwrap_or(0)
+}

@@ -28,6 +28,23 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run the navigation core in one process over a dataset (offline post-processing).
+    Solve {
+        /// Dataset directory.
+        dataset: PathBuf,
+        /// Output directory: solution.csv is written there.
+        #[arg(long)]
+        out: PathBuf,
+        /// Filter: `eskf` (default) or `paper`.
+        #[arg(long)]
+        filter: Option<String>,
+        /// Navigation configuration file (TOML); --set overrides it.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override a configuration key, e.g. --set gps.lever_arm_m=[0,0,-1] (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Compare a solution with a dataset's truth (or its GPS) and print the paper's table.
     Eval {
         /// Dataset directory.
@@ -55,6 +72,9 @@ fn main() -> ExitCode {
         .init();
     let result = match cli.command {
         Command::Sim { scenario, seed, out } => commands::sim(&scenario, seed, &out),
+        Command::Solve { dataset, out, filter, config, sets } => {
+            commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets)
+        }
         Command::Eval { dataset, solution, json, plots } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
         }

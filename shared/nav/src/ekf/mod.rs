@@ -1,0 +1,539 @@
+//! The filter stage (paper sec. 5, extended): a 25-state error-state EKF over the strapdown's
+//! states. It propagates the error estimate and its covariance with Φ = I + FΔt + F²Δt²/2,
+//! fuses GPS position/velocity (lever arm, correlated error state), baro height (bias state),
+//! magnetic heading (hard-iron states), and, for a car, the non-holonomic constraint and zero
+//! velocity/rate updates at stops, each behind an innovation gate in σ. Its corrections are the
+//! control signals u of eq. 17: the full estimate for the closed-loop filter, the paper's
+//! fractions for the `paper` filter. A correction made at t is applied by the strapdown at its
+//! first epoch ≥ t + D and taken out of the estimate at that same epoch here, so the estimate
+//! always describes the states the strapdown actually publishes.
+
+pub mod aiding;
+pub mod model;
+pub mod sparse;
+pub mod state;
+pub mod update;
+
+use crate::config::{FilterKind, NavConfig};
+use crate::mag_aiding::MagCalibration;
+use crate::messages::{EkfOutput, InsCorrection, InsPhase, InsState};
+use crate::types::{BaroSample, GpsFix, InputError, MagSample};
+use model::{LoopGains, ModelInputs};
+use nalgebra::Vector3;
+use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
+use std::collections::VecDeque;
+use strapnav_earth::atmosphere::altitude_from_pressure;
+use strapnav_earth::geodesy::ned_difference;
+use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
+use strapnav_earth::earth_rate_ned;
+use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
+
+/// What the filter counted.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EkfStats {
+    pub initialisations: u64,
+    pub predictions: u64,
+    pub gps_fused: u64,
+    pub gps_rejected: u64,
+    pub gps_resets: u64,
+    pub gps_velocity_rejected: u64,
+    pub baro_fused: u64,
+    pub baro_rejected: u64,
+    pub mag_fused: u64,
+    pub mag_rejected: u64,
+    pub nhc_fused: u64,
+    pub nhc_rejected: u64,
+    pub zupt_fused: u64,
+    pub zupt_rejected: u64,
+    pub filter_errors: u64,
+    /// INS states that did not carry a correction the filter expected them to.
+    pub correction_mismatches: u64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Accum {
+    n: u32,
+    sum_f_ned: Vector3<f64>,
+    sum_w_b: Vector3<f64>,
+}
+
+/// The INS part of the error state as a correction.
+fn correction_of(x: &StateVec) -> InsCorrection {
+    let b = |blk: Block| Vector3::new(x[blk.at(0)], x[blk.at(1)], x[blk.at(2)]);
+    InsCorrection {
+        d_pos_ned: b(POS),
+        d_vel_ned: b(VEL),
+        d_att: b(ATT),
+        d_gyro_bias: b(BG),
+        d_accel_bias: b(BA),
+        d_gyro_scale: b(SG),
+    }
+}
+
+fn subtract(x: &mut StateVec, c: &InsCorrection) {
+    for (blk, v) in [(POS, c.d_pos_ned), (VEL, c.d_vel_ned), (ATT, c.d_att), (BG, c.d_gyro_bias), (BA, c.d_accel_bias), (SG, c.d_gyro_scale)] {
+        for k in 0..3 {
+            x[blk.at(k)] -= v[k];
+        }
+    }
+}
+
+pub struct Ekf {
+    cfg: NavConfig,
+    date: CivilDate,
+    delay_ns: i64,
+    interval_ns: i64,
+    active: bool,
+    align_epoch: u32,
+    x: StateVec,
+    p: Cov,
+    t_p: i64,
+    next_predict_ns: i64,
+    acc: Accum,
+    last_mean_w_b: Vector3<f64>,
+    ins: Option<InsState>,
+    /// corrections sent and not yet seen applied: (apply at, seq, correction)
+    pending: VecDeque<(i64, u64, InsCorrection)>,
+    gm: Vector3<f64>,
+    gm_sigma: Vector3<f64>,
+    mag_bias: Vector3<f64>,
+    mag_cal: MagCalibration,
+    baro_bias: Option<f64>,
+    field: Option<MagneticField>,
+    last_mag_ns: Option<i64>,
+    last_gps_ns: Option<i64>,
+    consecutive_gps_rejections: u32,
+    seq: u64,
+    out: Vec<EkfOutput>,
+    epoch_flags: (bool, bool),
+    pub stats: EkfStats,
+}
+
+impl Ekf {
+    pub fn new(cfg: &NavConfig, date: CivilDate) -> Self {
+        let hs = cfg.gps.default_hacc_m * cfg.gps.correlated_fraction.sqrt();
+        let vs = cfg.gps.default_vacc_m * cfg.gps.correlated_fraction.sqrt();
+        Self {
+            cfg: cfg.clone(),
+            date,
+            delay_ns: (cfg.ekf.correction_delay_s * 1e9).round() as i64,
+            interval_ns: (cfg.ekf.predict_interval_s * 1e9).round() as i64,
+            active: false,
+            align_epoch: 0,
+            x: StateVec::zeros(),
+            p: Cov::zeros(),
+            t_p: 0,
+            next_predict_ns: 0,
+            acc: Accum::default(),
+            last_mean_w_b: Vector3::zeros(),
+            ins: None,
+            pending: VecDeque::new(),
+            gm: Vector3::zeros(),
+            gm_sigma: Vector3::new(hs, hs, vs),
+            mag_bias: Vector3::zeros(),
+            mag_cal: MagCalibration::from_config(cfg.mag.hard_iron_ut, cfg.mag.soft_iron),
+            baro_bias: None,
+            field: None,
+            last_mag_ns: None,
+            last_gps_ns: None,
+            consecutive_gps_rejections: 0,
+            seq: 0,
+            out: Vec::new(),
+            epoch_flags: (false, false),
+            stats: EkfStats::default(),
+        }
+    }
+
+    /// Outputs produced since the last call, in order.
+    pub fn take_outputs(&mut self) -> std::vec::Drain<'_, EkfOutput> {
+        self.out.drain(..)
+    }
+
+    /// True once initialised on an aligned strapdown.
+    pub fn is_active(&self) -> bool {
+        self.active
+    }
+
+    /// Current error-state covariance (tests and diagnostics).
+    pub fn covariance(&self) -> &Cov {
+        &self.p
+    }
+
+    /// Current nominal GPS error, magnetometer hard iron and baro bias estimates.
+    pub fn auxiliary_estimates(&self) -> (Vector3<f64>, Vector3<f64>, Option<f64>) {
+        (self.gm + Vector3::new(self.x[GM.at(0)], self.x[GM.at(1)], self.x[GM.at(2)]), self.mag_bias, self.baro_bias)
+    }
+
+    fn declination(&self) -> f64 {
+        match (self.cfg.mag.declination_deg, &self.field) {
+            (Some(d), _) => d.to_radians(),
+            (None, Some(f)) => f.declination_rad,
+            _ => 0.0,
+        }
+    }
+
+    fn gps_present(&self, t_ns: i64) -> bool {
+        self.last_gps_ns.is_some_and(|g| t_ns - g <= (self.cfg.gps.timeout_s * 1e9) as i64)
+    }
+
+    fn initialise(&mut self, s: &InsState) {
+        let c = &self.cfg;
+        self.stats.initialisations += 1;
+        self.active = true;
+        self.align_epoch = s.align_epoch;
+        self.x = StateVec::zeros();
+        let mut d = StateVec::zeros();
+        let set = |d: &mut StateVec, blk: Block, v: [f64; 3]| {
+            for k in 0..blk.len {
+                d[blk.at(k)] = v[k] * v[k];
+            }
+        };
+        let ps = c.ekf.initial_position_sigma_m;
+        let tilt = c.align.tilt_sigma_deg.to_radians();
+        let head = c.align.heading_sigma_deg.to_radians();
+        set(&mut d, POS, [ps; 3]);
+        set(&mut d, VEL, [c.ekf.initial_velocity_sigma_m_s; 3]);
+        set(&mut d, ATT, [tilt, tilt, head]);
+        set(&mut d, BG, [c.imu.gyro_bias_sigma_rad_s; 3]);
+        set(&mut d, BA, [c.imu.accel_bias_sigma_m_s2; 3]);
+        if c.ekf.estimate_gyro_scale {
+            set(&mut d, SG, c.imu.gyro_scale_sigma);
+        }
+        set(&mut d, GM, self.gm_sigma.into());
+        if c.mag.enabled && c.mag.estimate_hard_iron {
+            set(&mut d, MAG, [c.mag.hard_iron_sigma_ut; 3]);
+        }
+        d[BARO.start] = 1.0;
+        self.p = Cov::from_diagonal(&d);
+        self.t_p = s.t_ns;
+        self.next_predict_ns = s.t_ns + self.interval_ns;
+        self.acc = Accum::default();
+        self.pending.clear();
+        self.gm = Vector3::zeros();
+        self.mag_bias = Vector3::zeros();
+        self.baro_bias = s.baro_reference_m.map(|b| b - s.pos.h_m);
+        if self.field.is_none() {
+            self.field = magnetic_field(&s.pos, self.date).ok();
+        }
+        self.consecutive_gps_rejections = 0;
+    }
+
+    fn loop_gains(&self, t_ns: i64) -> LoopGains {
+        if self.cfg.filter != FilterKind::Paper {
+            return LoopGains::default();
+        }
+        let p = &self.cfg.paper;
+        let gps = self.gps_present(t_ns);
+        let gain = if gps { 1.0 } else { self.outage_gain() };
+        let baro = self.cfg.baro.enabled && self.baro_bias.is_some();
+        LoopGains {
+            c1: if baro { gain * p.c1 } else { 0.0 },
+            c2: if baro { gain * p.c2 } else { 0.0 },
+            k1n: if gps { p.k1n } else { 0.0 },
+            k2n: if gps { p.k2n } else { 0.0 },
+            k1e: if gps { p.k1e } else { 0.0 },
+            k2e: if gps { p.k2e } else { 0.0 },
+        }
+    }
+
+    fn outage_gain(&self) -> f64 {
+        let p = &self.cfg.paper;
+        match &self.ins {
+            Some(s) => crate::damping::Kinematics::classify(s.stationary, s.w_b.z, p.manoeuvre_rate_deg_s.to_radians()).outage_gain(p),
+            None => 1.0,
+        }
+    }
+
+    fn predict_to(&mut self, t_ns: i64) {
+        let Some(s) = self.ins else { return };
+        if t_ns <= self.t_p {
+            return;
+        }
+        let dt = crate::time::dt_s(self.t_p, t_ns);
+        let c_bn = s.q_bn.to_rotation_matrix().into_inner();
+        let (f_ned, w_b) = if self.acc.n > 0 {
+            (self.acc.sum_f_ned / self.acc.n as f64, self.acc.sum_w_b / self.acc.n as f64)
+        } else {
+            (c_bn * s.f_b, s.w_b)
+        };
+        let m = ModelInputs { lat_rad: s.pos.lat_rad, h_m: s.pos.h_m, v_ned: s.vel_ned, c_bn, f_ned, w_b, gyro_scale: s.gyro_scale };
+        let loops = self.loop_gains(t_ns);
+        let f = model::system_matrix(&m, &self.cfg, &loops);
+        let a = f.transition_minus_identity(dt);
+        self.x = a.apply_plus_identity(&self.x);
+        let q = model::process_noise(&m, &self.cfg, dt, &self.gm_sigma, &loops);
+        let p = a.congruence_plus_identity(&self.p) + q;
+        self.p = (p + p.transpose()) * 0.5;
+        // the nominal GPS error decays like the process it models
+        self.gm *= (-dt / self.cfg.gps.correlation_time_s).exp();
+        self.t_p = t_ns;
+        self.last_mean_w_b = w_b;
+        self.acc = Accum::default();
+        self.stats.predictions += 1;
+        if let Err(e) = check_covariance(&self.p) {
+            self.recover(e, &s);
+        }
+    }
+
+    /// A covariance that can no longer be one: start the filter again from this state.
+    fn recover(&mut self, _e: FilterError, s: &InsState) {
+        self.stats.filter_errors += 1;
+        let field = self.field.take();
+        self.initialise(s);
+        self.field = field;
+    }
+
+    /// Fuse observations one by one; returns (fused, rejected).
+    fn fuse(&mut self, obs: &[ScalarObs], gate: f64) -> (u32, u32) {
+        let (mut fused, mut rejected) = (0, 0);
+        for o in obs {
+            match scalar_update(&mut self.x, &mut self.p, o, gate) {
+                Ok(Outcome::Fused { .. }) => fused += 1,
+                Ok(Outcome::Rejected { .. }) => rejected += 1,
+                Err(_) => {
+                    self.stats.filter_errors += 1;
+                    rejected += 1;
+                }
+            }
+        }
+        (fused, rejected)
+    }
+
+    /// An INS state (every IMU epoch).
+    pub fn on_ins(&mut self, s: &InsState) {
+        if matches!(s.phase, InsPhase::Waiting | InsPhase::Coarse) {
+            self.active = false;
+            self.ins = Some(*s);
+            return;
+        }
+        if !self.active || s.align_epoch != self.align_epoch {
+            self.ins = Some(*s);
+            self.initialise(s);
+            self.emit(s.t_ns);
+            return;
+        }
+        self.acc.n += 1;
+        self.acc.sum_f_ned += s.q_bn * s.f_b;
+        self.acc.sum_w_b += s.w_b;
+        self.ins = Some(*s);
+        let due = self.pending.front().is_some_and(|(at, _, _)| *at <= s.t_ns);
+        let periodic = s.t_ns >= self.next_predict_ns;
+        if due || periodic {
+            self.predict_to(s.t_ns);
+        }
+        while let Some(&(at, seq, c)) = self.pending.front() {
+            if at > s.t_ns {
+                break;
+            }
+            self.pending.pop_front();
+            if s.applied_through < seq {
+                self.stats.correction_mismatches += 1;
+            }
+            subtract(&mut self.x, &c);
+        }
+        if periodic {
+            self.next_predict_ns = s.t_ns + self.interval_ns;
+            self.vehicle_aiding(s);
+            self.emit(s.t_ns);
+        }
+    }
+
+    fn vehicle_aiding(&mut self, s: &InsState) {
+        let c_bn = s.q_bn.to_rotation_matrix().into_inner();
+        let speed = s.vel_ned.norm();
+        if s.stationary && self.cfg.zupt.enabled {
+            let mut obs = aiding::vehicle::zupt(&s.vel_ned, self.cfg.zupt.velocity_sigma_m_s);
+            let w_earth_b = c_bn.transpose() * earth_rate_ned(s.pos.lat_rad);
+            obs.extend(aiding::vehicle::zaru(
+                &self.last_mean_w_b,
+                &w_earth_b,
+                &s.gyro_scale,
+                self.cfg.zupt.rate_sigma_deg_s.to_radians(),
+                self.cfg.ekf.estimate_gyro_scale,
+            ));
+            let (f, r) = self.fuse(&obs, 5.0);
+            self.stats.zupt_fused += u64::from(f);
+            self.stats.zupt_rejected += u64::from(r);
+        } else if self.cfg.nhc.enabled && speed > self.cfg.nhc.min_speed_m_s {
+            let n = &self.cfg.nhc;
+            let obs = aiding::vehicle::nhc(&c_bn, &s.vel_ned, &self.last_mean_w_b, &Vector3::from(n.lever_arm_m), n.sigma_lateral_m_s, n.sigma_vertical_m_s);
+            let (f, r) = self.fuse(&obs, 5.0);
+            self.stats.nhc_fused += u64::from(f);
+            self.stats.nhc_rejected += u64::from(r);
+        }
+    }
+
+    /// A GPS report.
+    pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
+        fix.validate()?;
+        let g = self.cfg.gps.clone();
+        let hacc = fix.hacc_m.unwrap_or(g.default_hacc_m).max(0.05);
+        if !fix.valid || hacc > g.max_hacc_m {
+            return Ok(());
+        }
+        self.last_gps_ns = Some(fix.t_ns);
+        let Some(s) = self.ins.filter(|_| self.active) else { return Ok(()) };
+        self.predict_to(s.t_ns);
+        let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(0.05);
+        let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(0.01);
+        let frac = g.correlated_fraction;
+        self.gm_sigma = Vector3::new(hacc, hacc, vacc) * frac.sqrt();
+        let white = Vector3::new(hacc, hacc, vacc) * (1.0 - frac).sqrt();
+
+        let c_bn = s.q_bn.to_rotation_matrix().into_inner();
+        let lever = c_bn * Vector3::from(g.lever_arm_m);
+        let dt = crate::time::dt_s(s.t_ns, fix.t_ns);
+        let p_ins = crate::strapdown::offset_geodetic_small(&s.pos, &(s.vel_ned * dt));
+        let nominal = crate::strapdown::offset_geodetic_small(&p_ins, &(lever + self.gm));
+        let residual = ned_difference(&nominal, &fix.pos);
+        let obs = aiding::gps::position(&residual, &lever, &white);
+        // the fix is judged as a whole on its horizontal innovations
+        let worst = obs[..2]
+            .iter()
+            .map(|o| {
+                let (nu, sv) = update::innovation(&self.x, &self.p, o);
+                nu * nu / sv
+            })
+            .fold(0.0, f64::max);
+        let mut rejected = false;
+        if worst > g.gate_sigma * g.gate_sigma {
+            rejected = true;
+            self.stats.gps_rejected += 1;
+            self.consecutive_gps_rejections += 1;
+            if self.consecutive_gps_rejections >= g.reset_after_rejections {
+                self.reanchor(&residual, &Vector3::new(hacc, hacc, vacc));
+            }
+        } else {
+            self.consecutive_gps_rejections = 0;
+            let (fused, _) = self.fuse(&obs, g.gate_sigma);
+            self.stats.gps_fused += u64::from(fused > 0);
+            if let (true, Some(v)) = (g.use_velocity, fix.vel_ned_m_s) {
+                let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
+                let resid = v - (s.vel_ned + lever_v);
+                let (_, r) = self.fuse(&aiding::gps::velocity(&resid, &lever_v, sacc), g.gate_sigma);
+                self.stats.gps_velocity_rejected += u64::from(r);
+            }
+        }
+        self.epoch_flags = (!rejected, rejected);
+        self.emit(fix.t_ns);
+        Ok(())
+    }
+
+    /// GPS rejected again and again: believe it, re-anchor the position on it.
+    fn reanchor(&mut self, residual: &Vector3<f64>, sigma: &Vector3<f64>) {
+        self.stats.gps_resets += 1;
+        self.consecutive_gps_rejections = 0;
+        for k in 0..3 {
+            let i = POS.at(k);
+            self.x[i] += residual[k] - self.x[GM.at(k)];
+            for j in 0..state::N {
+                self.p[(i, j)] = 0.0;
+                self.p[(j, i)] = 0.0;
+            }
+            self.p[(i, i)] = sigma[k] * sigma[k];
+        }
+    }
+
+    /// A barometer reading.
+    pub fn on_baro(&mut self, b: &BaroSample) -> Result<(), InputError> {
+        b.validate()?;
+        let (Some(s), Some(bias)) = (self.ins.filter(|_| self.active), self.baro_bias) else { return Ok(()) };
+        if !self.cfg.baro.enabled {
+            return Ok(());
+        }
+        self.predict_to(s.t_ns);
+        let dt = crate::time::dt_s(s.t_ns, b.t_ns);
+        let h_ins = s.pos.h_m - s.vel_ned.z * dt;
+        let residual = altitude_from_pressure(b.pressure_pa) - (h_ins + bias);
+        let (f, r) = self.fuse(&[aiding::baro::height(residual, self.cfg.baro.noise_m)], self.cfg.baro.gate_sigma);
+        self.stats.baro_fused += u64::from(f);
+        self.stats.baro_rejected += u64::from(r);
+        self.emit(b.t_ns);
+        Ok(())
+    }
+
+    /// A magnetometer reading.
+    pub fn on_mag(&mut self, m: &MagSample) -> Result<(), InputError> {
+        m.validate()?;
+        let mc = self.cfg.mag.clone();
+        let (Some(s), Some(field)) = (self.ins.filter(|_| self.active), self.field) else { return Ok(()) };
+        if !mc.enabled {
+            return Ok(());
+        }
+        let min_gap = (1e9 / mc.max_rate_hz) as i64;
+        if self.last_mag_ns.is_some_and(|t| m.t_ns - t < min_gap - 1_000) {
+            return Ok(());
+        }
+        self.last_mag_ns = Some(m.t_ns);
+        self.predict_to(s.t_ns);
+        let m_cal = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
+        let estimate_hi = mc.estimate_hard_iron;
+        let Some(obs) = aiding::mag::heading_obs(&s.q_bn, &m_cal, &field.b_ned_ut, self.declination(), mc.heading_sigma_deg.to_radians(), estimate_hi) else {
+            return Ok(());
+        };
+        let (f, r) = self.fuse(&[obs], mc.gate_sigma);
+        self.stats.mag_fused += u64::from(f);
+        self.stats.mag_rejected += u64::from(r);
+        self.emit(m.t_ns);
+        Ok(())
+    }
+
+    /// Inject the filter-owned states, send the INS correction not yet sent, report 1-σ.
+    fn emit(&mut self, t_ns: i64) {
+        for k in 0..3 {
+            self.gm[k] += self.x[GM.at(k)];
+            self.x[GM.at(k)] = 0.0;
+            self.mag_bias[k] += self.x[MAG.at(k)];
+            self.x[MAG.at(k)] = 0.0;
+        }
+        if let Some(b) = &mut self.baro_bias {
+            *b += self.x[BARO.start];
+        }
+        self.x[BARO.start] = 0.0;
+
+        let mut remaining = self.x;
+        for (_, _, c) in &self.pending {
+            subtract(&mut remaining, c);
+        }
+        let remaining = correction_of(&remaining);
+        let (u, offset) = match self.cfg.filter {
+            FilterKind::Eskf => (remaining, InsCorrection::default()),
+            FilterKind::Paper => {
+                let p = &self.cfg.paper;
+                let g = if self.gps_present(t_ns) { 1.0 } else { self.outage_gain() };
+                let k = Vector3::new(p.k_nkf, p.k_ekf, p.k_dkf) * g;
+                let u = InsCorrection {
+                    d_vel_ned: remaining.d_vel_ned.component_mul(&k),
+                    d_att: Vector3::new(remaining.d_att.x * p.k_att * g, remaining.d_att.y * p.k_att * g, 0.0),
+                    ..Default::default()
+                };
+                let rest = InsCorrection {
+                    d_pos_ned: remaining.d_pos_ned,
+                    d_vel_ned: remaining.d_vel_ned - u.d_vel_ned,
+                    d_att: remaining.d_att - u.d_att,
+                    ..Default::default()
+                };
+                (u, rest)
+            }
+        };
+        self.seq += 1;
+        if !u.is_zero() {
+            self.pending.push_back((t_ns + self.delay_ns, self.seq, u));
+        }
+        let sd = |blk: Block| Vector3::new(self.p[(blk.at(0), blk.at(0))].sqrt(), self.p[(blk.at(1), blk.at(1))].sqrt(), self.p[(blk.at(2), blk.at(2))].sqrt());
+        let std_pos = sd(POS);
+        let (fused, rejected) = std::mem::take(&mut self.epoch_flags);
+        self.out.push(EkfOutput {
+            t_ns,
+            seq: self.seq,
+            correction: u,
+            output_offset: offset,
+            std_pos_ned: std_pos,
+            std_vel_ned: sd(VEL),
+            std_att: sd(ATT),
+            gps_rejected: rejected,
+            gps_fused: fused,
+            diverged: std_pos.max() > self.cfg.ekf.diverged_position_sigma_m,
+        });
+    }
+}

@@ -1,0 +1,50 @@
+//! The error state's layout: named index ranges, never bare indices.
+//!
+//! Convention: true = nominal + δ for every state; attitude C_true = (I + [ψ×]) C_nominal with
+//! ψ a small NED rotation vector.
+
+use nalgebra::{SMatrix, SVector};
+
+/// A contiguous block of the state vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub start: usize,
+    pub len: usize,
+}
+
+impl Block {
+    pub const fn at(self, k: usize) -> usize {
+        self.start + k
+    }
+    pub fn range(self) -> std::ops::Range<usize> {
+        self.start..self.start + self.len
+    }
+}
+
+/// Position error, NED (m).
+pub const POS: Block = Block { start: 0, len: 3 };
+/// Velocity error, NED (m/s).
+pub const VEL: Block = Block { start: 3, len: 3 };
+/// Attitude error ψ, NED (rad).
+pub const ATT: Block = Block { start: 6, len: 3 };
+/// Gyro bias, body (rad/s).
+pub const BG: Block = Block { start: 9, len: 3 };
+/// Accelerometer bias, body (m/s²).
+pub const BA: Block = Block { start: 12, len: 3 };
+/// Gyro scale factor, body (fraction).
+pub const SG: Block = Block { start: 15, len: 3 };
+/// GPS position error (first-order Gauss-Markov), NED (m).
+pub const GM: Block = Block { start: 18, len: 3 };
+/// Magnetometer residual hard iron, body (µT).
+pub const MAG: Block = Block { start: 21, len: 3 };
+/// Barometer bias: baro height minus true height (m).
+pub const BARO: Block = Block { start: 24, len: 1 };
+/// Number of states.
+pub const N: usize = 25;
+
+/// All blocks with their names (for messages and tests).
+pub const BLOCKS: [(&str, Block); 9] =
+    [("pos", POS), ("vel", VEL), ("att", ATT), ("bg", BG), ("ba", BA), ("sg", SG), ("gm", GM), ("mag", MAG), ("baro", BARO)];
+
+pub type StateVec = SVector<f64, N>;
+pub type Cov = SMatrix<f64, N, N>;

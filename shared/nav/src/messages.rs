@@ -1,0 +1,145 @@
+//! What the stages tell each other (the distributed service carries these same contents in
+//! fixed-size shared-memory messages).
+
+use nalgebra::{UnitQuaternion, Vector3};
+use strapnav_earth::Geodetic;
+
+/// Where the strapdown is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InsPhase {
+    /// Waiting for a stationary vehicle (and a GPS position) to start aligning.
+    Waiting,
+    /// Averaging for the coarse alignment.
+    Coarse,
+    /// Aligned coarsely, mechanizing; the filter refines (zero-velocity updates).
+    Fine,
+    /// Navigating.
+    Navigating,
+}
+
+/// The strapdown's state at one IMU epoch, after the corrections due at that epoch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsState {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub phase: InsPhase,
+    /// Increments each time the alignment (re)starts: the filter re-initialises on a change.
+    pub align_epoch: u32,
+    pub pos: Geodetic,
+    pub vel_ned: Vector3<f64>,
+    pub q_bn: UnitQuaternion<f64>,
+    /// Corrected mean specific force (m/s², body) and angular rate ω_ib^b (rad/s) of the last interval.
+    pub f_b: Vector3<f64>,
+    pub w_b: Vector3<f64>,
+    /// Length of the last interval (s).
+    pub dt_s: f64,
+    /// Sensor error estimates in use: gyro bias (rad/s), accelerometer bias (m/s²), gyro scale factor.
+    pub gyro_bias: Vector3<f64>,
+    pub accel_bias: Vector3<f64>,
+    pub gyro_scale: Vector3<f64>,
+    /// The vehicle is judged stationary (IMU quiet and speed small).
+    pub stationary: bool,
+    /// Mean barometric height of the coarse alignment (m AMSL), for the filter's baro reference.
+    pub baro_reference_m: Option<f64>,
+    /// Sequence number of the last filter output applied (0: none).
+    pub applied_through: u64,
+}
+
+/// The part of the error state that the strapdown applies (true = nominal + δ; attitude:
+/// C_true = (I + [ψ×]) C_nominal).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InsCorrection {
+    /// Position (NED, m).
+    pub d_pos_ned: Vector3<f64>,
+    /// Velocity (NED, m/s).
+    pub d_vel_ned: Vector3<f64>,
+    /// Attitude (NED rotation vector, rad).
+    pub d_att: Vector3<f64>,
+    /// Gyro bias (rad/s), accelerometer bias (m/s²), gyro scale factor (fraction).
+    pub d_gyro_bias: Vector3<f64>,
+    pub d_accel_bias: Vector3<f64>,
+    pub d_gyro_scale: Vector3<f64>,
+}
+
+impl InsCorrection {
+    pub fn is_zero(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The filter's output at one epoch: a correction (the control signal u) to apply after the
+/// delay D, the estimate for the output (paper profile), and the 1-σ of the navigation errors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EkfOutput {
+    pub t_ns: i64,
+    pub seq: u64,
+    /// To be applied to the INS at the first epoch ≥ t + D.
+    pub correction: InsCorrection,
+    /// Remaining estimated INS error, subtracted from the published solution only (paper's
+    /// eqs. 19–21 with partial feedback; zero for the closed-loop filter).
+    pub output_offset: InsCorrection,
+    /// 1-σ of position (NED m), velocity (NED m/s), attitude (rad).
+    pub std_pos_ned: Vector3<f64>,
+    pub std_vel_ned: Vector3<f64>,
+    pub std_att: Vector3<f64>,
+    /// The GPS fix of this epoch was rejected by its innovation gate.
+    pub gps_rejected: bool,
+    /// A GPS fix was fused at this epoch.
+    pub gps_fused: bool,
+    /// The filter's position uncertainty exceeds its divergence limit.
+    pub diverged: bool,
+}
+
+/// Navigation mode (the solution's `mode` column).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    Startup,
+    Align,
+    Nav,
+    Outage,
+    Fault,
+}
+
+/// Why the mode changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Reason {
+    AlignmentStarted,
+    AlignmentRestarted,
+    Aligned,
+    AlignedWithoutGps,
+    GpsTimeout,
+    GpsInvalid,
+    GpsPoorAccuracy,
+    GpsRejected,
+    GpsRecovered,
+    ImuStale,
+    ImuRecovered,
+    FilterDiverged,
+}
+
+impl Reason {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Reason::AlignmentStarted => "stationary: alignment started",
+            Reason::AlignmentRestarted => "vehicle moved during alignment: restarted",
+            Reason::Aligned => "alignment complete",
+            Reason::AlignedWithoutGps => "alignment complete, no GPS",
+            Reason::GpsTimeout => "no valid GPS fix within the timeout",
+            Reason::GpsInvalid => "GPS reports no fix",
+            Reason::GpsPoorAccuracy => "GPS accuracy too poor",
+            Reason::GpsRejected => "GPS innovations rejected repeatedly",
+            Reason::GpsRecovered => "first good GPS fix",
+            Reason::ImuStale => "IMU silent",
+            Reason::ImuRecovered => "IMU back",
+            Reason::FilterDiverged => "filter diverged",
+        }
+    }
+}
+
+/// A mode transition at event time `t_ns`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModeChange {
+    pub t_ns: i64,
+    pub mode: Mode,
+    pub reason: Reason,
+}

@@ -1,0 +1,147 @@
+//! Stationary detection from the IMU *and* speed. Three tests, all needed:
+//! * quiet: over a sliding window every accelerometer and gyro axis varies less than a
+//!   threshold set above a running engine's vibration;
+//! * no shift: the window's mean specific force stays within a small distance of the mean
+//!   taken when the stop began (a smooth pull-away shifts the mean long before it makes the
+//!   signal noisy, and the magnitude |f| hardly changes under horizontal acceleration);
+//! * slow: the speed — from GPS when a recent fix has one, else from the INS — is small.
+//! A car creeping at walking pace vibrates no more than one idling; the speed tells them apart.
+
+use nalgebra::Vector3;
+use std::collections::VecDeque;
+
+/// Thresholds of the detector.
+#[derive(Debug, Clone, Copy)]
+pub struct Thresholds {
+    /// Window length (samples).
+    pub len: usize,
+    /// Largest std of any accelerometer axis (m/s²) and gyro axis (rad/s) in the window.
+    pub accel_std_max: f64,
+    pub gyro_std_max: f64,
+    /// Largest shift of the window's mean specific force from the stop's reference (m/s²).
+    pub shift_max: f64,
+    /// Samples the readings must stay quiet, slow and unshifted before a stop is declared.
+    pub settle: usize,
+}
+
+#[derive(Debug, Clone)]
+pub struct StationaryDetector {
+    th: Thresholds,
+    window: VecDeque<(Vector3<f64>, Vector3<f64>)>,
+    /// mean specific force of the current stop
+    reference: Option<Vector3<f64>>,
+    /// a stop being confirmed: its first window mean and how long it has held
+    candidate: Option<(Vector3<f64>, usize)>,
+    stationary: bool,
+}
+
+impl StationaryDetector {
+    pub fn new(th: Thresholds) -> Self {
+        let th = Thresholds { len: th.len.max(2), ..th };
+        Self { window: VecDeque::with_capacity(th.len + 1), th, reference: None, candidate: None, stationary: false }
+    }
+
+    pub fn is_stationary(&self) -> bool {
+        self.stationary
+    }
+
+    /// Add one sample (specific force m/s², rate rad/s) with the speed test's verdict.
+    pub fn push(&mut self, accel: &Vector3<f64>, gyro: &Vector3<f64>, slow: bool) -> bool {
+        self.window.push_back((*accel, *gyro));
+        if self.window.len() > self.th.len {
+            self.window.pop_front();
+        }
+        if self.window.len() < self.th.len {
+            self.stationary = false;
+            return false;
+        }
+        let n = self.window.len() as f64;
+        let (mut sa, mut sa2, mut sg, mut sg2) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for (a, g) in &self.window {
+            sa += a;
+            sa2 += a.component_mul(a);
+            sg += g;
+            sg2 += g.component_mul(g);
+        }
+        let (ma, mg) = (sa / n, sg / n);
+        let std = |s2: Vector3<f64>, m: Vector3<f64>| (s2 / n - m.component_mul(&m)).map(|v| v.max(0.0).sqrt());
+        let quiet = std(sa2, ma).max() < self.th.accel_std_max && std(sg2, mg).max() < self.th.gyro_std_max;
+        if !(quiet && slow) {
+            self.stationary = false;
+            self.reference = None;
+            self.candidate = None;
+            return false;
+        }
+        if let Some(r) = self.reference {
+            // stopped: moving again as soon as the mean shifts
+            self.stationary = (ma - r).norm() <= self.th.shift_max;
+            if !self.stationary {
+                self.reference = None;
+                self.candidate = None;
+            }
+        } else {
+            // stopping: the mean must hold still for the settling time (a smooth pull-away
+            // keeps moving it)
+            self.candidate = match self.candidate {
+                Some((m0, k)) if (ma - m0).norm() <= self.th.shift_max => Some((m0, k + 1)),
+                _ => Some((ma, 1)),
+            };
+            if let Some((m0, k)) = self.candidate {
+                if k >= self.th.settle {
+                    self.reference = Some(m0);
+                    self.stationary = true;
+                }
+            }
+        }
+        self.stationary
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn detector() -> StationaryDetector {
+        StationaryDetector::new(Thresholds { len: 50, accel_std_max: 0.25, gyro_std_max: 1f64.to_radians(), shift_max: 0.05, settle: 100 })
+    }
+
+    #[test]
+    fn idling_engine_is_stationary_and_a_gentle_pull_away_is_not() {
+        let mut d = detector();
+        let tone = |t: f64| (2.0 * std::f64::consts::PI * 26.7 * t).sin();
+        let mut still = false;
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            // 26.7 Hz engine tone of 0.1 m/s² and 0.05 deg/s on top of gravity
+            let a = Vector3::new(0.04 * tone(t), 0.0, -9.81 + 0.1 * tone(t));
+            let g = Vector3::new(0.05f64.to_radians() * tone(t + 0.01), 0.0, 0.0);
+            still = d.push(&a, &g, true);
+        }
+        assert!(still);
+        // forward acceleration ramping up at 0.2 m/s³, GPS speed still reading zero
+        let mut detected_at = None;
+        for k in 0..200 {
+            let t = k as f64 * 0.01;
+            let a = Vector3::new(0.2 * t + 0.04 * tone(t), 0.0, -9.81 + 0.1 * tone(t));
+            if !d.push(&a, &Vector3::zeros(), true) && detected_at.is_none() {
+                detected_at = Some(t);
+            }
+        }
+        let t = detected_at.expect("pull-away detected");
+        assert!(t < 0.8, "detected after {t} s, at {} m/s²", 0.2 * t);
+        // and it stays detected while the acceleration keeps changing
+        for k in 200..400 {
+            let t = k as f64 * 0.01;
+            let a = Vector3::new(0.2 * t, 0.0, -9.81);
+            assert!(!d.push(&a, &Vector3::zeros(), true), "still moving at {t} s");
+        }
+    }
+
+    #[test]
+    fn a_car_creeping_is_not_stationary_because_of_its_speed() {
+        let mut d = detector();
+        for _ in 0..100 {
+            assert!(!d.push(&Vector3::new(0.0, 0.0, -9.81), &Vector3::zeros(), false));
+        }
+    }
+}

@@ -1,0 +1,482 @@
+//! The strapdown stage: alignment, mechanization at the IMU rate, the paper's damping loops
+//! and PI magnetometer aiding (`paper` filter), and the filter's corrections, applied at the
+//! first IMU epoch at or after their time plus the delay D.
+
+use crate::alignment::CoarseSums;
+use crate::config::{FilterKind, NavConfig};
+use crate::damping::{self, GyroDamping, Kinematics};
+use crate::mag_aiding::{MagCalibration, PiAiding};
+use crate::mechanization::{Forcing, Increment, Mechanization, NavState};
+use crate::messages::{EkfOutput, InsCorrection, InsPhase, InsState};
+use crate::stationary::{StationaryDetector, Thresholds};
+use crate::types::{BaroSample, GpsFix, ImuSample, InputError, MagSample};
+use nalgebra::Vector3;
+use std::collections::VecDeque;
+use strapnav_earth::atmosphere::altitude_from_pressure;
+use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
+use strapnav_earth::{Geodetic, normal_gravity, offset_geodetic, radii};
+
+/// What the strapdown counted.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StrapdownStats {
+    pub imu_samples: u64,
+    pub refused: u64,
+    pub gaps: u64,
+    pub align_restarts: u64,
+    /// Alignments cut short (after the minimum time) because the vehicle drove off.
+    pub alignments_ended_by_motion: u64,
+    pub corrections_applied: u64,
+    pub stale_outputs_dropped: u64,
+    /// Why the World Magnetic Model could not be used (declination then 0 unless configured).
+    pub magnetic_model_error: Option<String>,
+}
+
+/// Deterministic sensor corrections from calibration (paper sec. 1).
+#[derive(Debug, Clone, Copy)]
+struct Calibration {
+    gyro_bias: Vector3<f64>,
+    gyro_scale: Vector3<f64>,
+    accel_bias: Vector3<f64>,
+    accel_scale: Vector3<f64>,
+}
+
+impl Calibration {
+    fn gyro(&self, w: &Vector3<f64>) -> Vector3<f64> {
+        (w - self.gyro_bias).component_div(&self.gyro_scale.add_scalar(1.0))
+    }
+    fn accel(&self, f: &Vector3<f64>) -> Vector3<f64> {
+        (f - self.accel_bias).component_div(&self.accel_scale.add_scalar(1.0))
+    }
+}
+
+/// Time-stamped last value of an input.
+#[derive(Debug, Clone, Copy)]
+struct Last<T> {
+    t_ns: i64,
+    value: T,
+}
+
+pub struct Strapdown {
+    cfg: NavConfig,
+    date: CivilDate,
+    cal: Calibration,
+    mag_cal: MagCalibration,
+    field: Option<MagneticField>,
+    phase: InsPhase,
+    align_epoch: u32,
+    align_start_ns: i64,
+    coarse: CoarseSums,
+    mech: Option<Mechanization>,
+    gyro_bias: Vector3<f64>,
+    accel_bias: Vector3<f64>,
+    gyro_scale: Vector3<f64>,
+    last_t_ns: Option<i64>,
+    first_t_ns: Option<i64>,
+    nominal_dt: f64,
+    detector: StationaryDetector,
+    stationary: bool,
+    last_gps: Option<Last<GpsFix>>,
+    gps_velocity_seen: bool,
+    last_baro_m: Option<Last<f64>>,
+    baro_reference_m: Option<f64>,
+    ins_height_reference_m: f64,
+    pending: VecDeque<EkfOutput>,
+    delay_ns: i64,
+    applied_through: u64,
+    last_output: Option<EkfOutput>,
+    seq: u64,
+    pi: Option<PiAiding>,
+    gyro_damping: Option<GyroDamping>,
+    last_f_b: Vector3<f64>,
+    last_w_b: Vector3<f64>,
+    last_dt: f64,
+    pub stats: StrapdownStats,
+}
+
+impl Strapdown {
+    /// `date`: the day of the data, for the magnetic model.
+    pub fn new(cfg: &NavConfig, date: CivilDate) -> Self {
+        let c = &cfg.imu;
+        let window = ((cfg.align.window_s * c.rate_hz).round() as usize).max(2);
+        let paper = cfg.filter == FilterKind::Paper;
+        Self {
+            cfg: cfg.clone(),
+            date,
+            cal: Calibration {
+                gyro_bias: c.gyro_bias_rad_s.into(),
+                gyro_scale: c.gyro_scale_factor.into(),
+                accel_bias: c.accel_bias_m_s2.into(),
+                accel_scale: c.accel_scale_factor.into(),
+            },
+            mag_cal: MagCalibration::from_config(cfg.mag.hard_iron_ut, cfg.mag.soft_iron),
+            field: None,
+            phase: InsPhase::Waiting,
+            align_epoch: 0,
+            align_start_ns: 0,
+            coarse: CoarseSums::default(),
+            mech: None,
+            gyro_bias: Vector3::zeros(),
+            accel_bias: Vector3::zeros(),
+            gyro_scale: Vector3::zeros(),
+            last_t_ns: None,
+            first_t_ns: None,
+            nominal_dt: 1.0 / c.rate_hz,
+            detector: StationaryDetector::new(Thresholds {
+                len: window,
+                accel_std_max: cfg.align.accel_std_max_m_s2,
+                gyro_std_max: cfg.align.gyro_std_max_deg_s.to_radians(),
+                shift_max: cfg.align.accel_shift_max_m_s2,
+                settle: ((cfg.align.settle_s * c.rate_hz).round() as usize).max(1),
+            }),
+            stationary: false,
+            last_gps: None,
+            gps_velocity_seen: false,
+            last_baro_m: None,
+            baro_reference_m: None,
+            ins_height_reference_m: 0.0,
+            pending: VecDeque::new(),
+            delay_ns: (cfg.ekf.correction_delay_s * 1e9).round() as i64,
+            applied_through: 0,
+            last_output: None,
+            seq: 0,
+            pi: (paper && cfg.mag.enabled).then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki, cfg.paper.accel_gate_m_s2)),
+            gyro_damping: (paper && cfg.paper.gyro_damping).then(|| GyroDamping::new(cfg.paper.kg)),
+            last_f_b: Vector3::zeros(),
+            last_w_b: Vector3::zeros(),
+            last_dt: 0.0,
+            stats: StrapdownStats::default(),
+        }
+    }
+
+    pub fn phase(&self) -> InsPhase {
+        self.phase
+    }
+
+    /// The last filter output applied (its 1-σ and output offset belong to the solution).
+    pub fn last_output(&self) -> Option<&EkfOutput> {
+        self.last_output.as_ref()
+    }
+
+    /// The magnetic field used (after the coarse alignment).
+    pub fn magnetic_field(&self) -> Option<&MagneticField> {
+        self.field.as_ref()
+    }
+
+    fn declination(&self) -> f64 {
+        match (self.cfg.mag.declination_deg, &self.field) {
+            (Some(d), _) => d.to_radians(),
+            (None, Some(f)) => f.declination_rad,
+            (None, None) => 0.0,
+        }
+    }
+
+    fn gps_present(&self, t_ns: i64) -> Option<&GpsFix> {
+        let timeout = (self.cfg.gps.timeout_s * 1e9) as i64;
+        self.last_gps.as_ref().filter(|g| t_ns - g.t_ns <= timeout).map(|g| &g.value)
+    }
+
+    /// A GPS report.
+    pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
+        fix.validate()?;
+        if !fix.valid || fix.hacc_m.is_some_and(|h| h > self.cfg.gps.max_hacc_m) {
+            return Ok(());
+        }
+        if self.phase == InsPhase::Coarse {
+            self.coarse.n_gps += 1;
+            self.coarse.gps_ecef += fix.pos.to_ecef();
+        }
+        self.gps_velocity_seen |= fix.vel_ned_m_s.is_some();
+        self.last_gps = Some(Last { t_ns: fix.t_ns, value: *fix });
+        Ok(())
+    }
+
+    /// A barometer reading.
+    pub fn on_baro(&mut self, b: &BaroSample) -> Result<(), InputError> {
+        b.validate()?;
+        if !self.cfg.baro.enabled {
+            return Ok(());
+        }
+        let h = altitude_from_pressure(b.pressure_pa);
+        if self.phase == InsPhase::Coarse {
+            self.coarse.n_baro += 1;
+            self.coarse.baro_height += h;
+        }
+        self.last_baro_m = Some(Last { t_ns: b.t_ns, value: h });
+        Ok(())
+    }
+
+    /// A magnetometer reading.
+    pub fn on_mag(&mut self, m: &MagSample) -> Result<(), InputError> {
+        m.validate()?;
+        if !self.cfg.mag.enabled {
+            return Ok(());
+        }
+        if self.phase == InsPhase::Coarse {
+            self.coarse.n_mag += 1;
+            self.coarse.mag += m.flux_ut;
+        }
+        let cal = self.mag_cal.apply(&m.flux_ut);
+        if let Some(pi) = &mut self.pi {
+            pi.on_mag(&cal);
+        }
+        Ok(())
+    }
+
+    /// A filter output: applied at the first IMU epoch ≥ its time + D.
+    pub fn on_ekf(&mut self, out: &EkfOutput) {
+        self.pending.push_back(*out);
+    }
+
+    fn restart_alignment(&mut self, t_ns: i64) {
+        self.stats.align_restarts += 1;
+        self.phase = InsPhase::Waiting;
+        self.mech = None;
+        self.pending.clear();
+        self.last_output = None;
+        self.start_alignment_if_still(t_ns);
+    }
+
+    fn start_alignment_if_still(&mut self, t_ns: i64) {
+        if self.phase == InsPhase::Waiting && self.stationary {
+            self.phase = InsPhase::Coarse;
+            self.align_epoch += 1;
+            // the vehicle has been still since the detector's window and settling time began
+            let latency = ((self.cfg.align.window_s + self.cfg.align.settle_s) * 1e9) as i64;
+            self.align_start_ns = self.first_t_ns.map_or(t_ns - latency, |f| (t_ns - latency).max(f));
+            self.coarse = CoarseSums::default();
+        }
+    }
+
+    fn finish_coarse(&mut self, t_ns: i64) {
+        // position: GPS; without a fix yet, keep averaging
+        let Some(pos0) = (self.coarse.n_gps > 0).then(|| Geodetic::from_ecef(&(self.coarse.gps_ecef / self.coarse.n_gps as f64))) else {
+            return;
+        };
+        if self.field.is_none() {
+            match magnetic_field(&pos0, self.date) {
+                Ok(f) => {
+                    if let Some(pi) = &mut self.pi {
+                        // the reference flux in NED includes the declination
+                        pi.set_reference(&f.b_ned_ut);
+                    }
+                    self.field = Some(f);
+                }
+                Err(e) => self.stats.magnetic_model_error = Some(e.to_string()),
+            }
+        }
+        let heading0 = self.cfg.align.heading_without_mag_deg.to_radians();
+        let Some(a) = self.coarse.solve(self.declination(), &self.mag_cal, heading0) else { return };
+        // the GPS antenna is at the lever arm: move to the IMU
+        let lever = a.q_bn * Vector3::from(self.cfg.gps.lever_arm_m);
+        let pos = offset_geodetic(&a.pos, &(-lever));
+        self.gyro_bias = a.gyro_bias;
+        self.accel_bias = a.accel_bias;
+        self.gyro_scale = Vector3::zeros();
+        self.baro_reference_m = a.baro_height;
+        self.ins_height_reference_m = pos.h_m;
+        self.mech = Some(Mechanization::new(NavState { pos, vel_ned: Vector3::zeros(), q_bn: a.q_bn }));
+        let elapsed = crate::time::dt_s(self.align_start_ns, t_ns);
+        self.phase = if elapsed >= self.cfg.align.duration_s { InsPhase::Navigating } else { InsPhase::Fine };
+    }
+
+    /// One IMU sample: returns the INS state at its epoch (every accepted sample gives one).
+    pub fn on_imu(&mut self, s: &ImuSample) -> Result<InsState, InputError> {
+        s.validate().inspect_err(|_| self.stats.refused += 1)?;
+        if let Some(prev) = self.last_t_ns {
+            if s.t_ns <= prev {
+                self.stats.refused += 1;
+                return Err(InputError::TimeNotIncreasing { sensor: "imu", t_ns: s.t_ns, previous_ns: prev });
+            }
+        }
+        let mut dt = match self.last_t_ns {
+            None => self.nominal_dt,
+            Some(prev) => crate::time::dt_s(prev, s.t_ns),
+        };
+        if dt > self.cfg.imu.max_gap_s {
+            self.stats.gaps += 1;
+            dt = self.nominal_dt;
+        }
+        self.last_t_ns = Some(s.t_ns);
+        self.first_t_ns.get_or_insert(s.t_ns);
+        self.stats.imu_samples += 1;
+        let t_ns = s.t_ns;
+
+        let w_c = self.cal.gyro(&s.gyro_rad_s);
+        let f_c = self.cal.accel(&s.accel_m_s2);
+        // speed: from GPS when a recent fix has a velocity (horizontal: the vertical is noisier),
+        // else from the INS; with neither, unknown unless this dataset never had GPS velocity
+        let speed_max = self.cfg.align.speed_max_m_s;
+        let speed_small = match self.gps_present(t_ns).and_then(|g| g.vel_ned_m_s) {
+            Some(v) => v.xy().norm() < speed_max,
+            None => match &self.mech {
+                Some(m) => m.state.vel_ned.xy().norm() < speed_max,
+                None => !self.gps_velocity_seen,
+            },
+        };
+        self.stationary = self.detector.push(&f_c, &w_c, speed_small);
+
+        // alignment phases
+        let aligned_for = crate::time::dt_s(self.align_start_ns, t_ns);
+        match self.phase {
+            InsPhase::Waiting => self.start_alignment_if_still(t_ns),
+            // moving after the minimum fine alignment: navigate rather than lose the alignment
+            InsPhase::Fine if !self.stationary && aligned_for >= self.cfg.align.min_duration_s => {
+                self.phase = InsPhase::Navigating;
+                self.stats.alignments_ended_by_motion += 1;
+            }
+            InsPhase::Coarse | InsPhase::Fine if !self.stationary => self.restart_alignment(t_ns),
+            _ => {}
+        }
+        if self.phase == InsPhase::Coarse {
+            self.coarse.n_imu += 1;
+            self.coarse.accel += f_c;
+            self.coarse.gyro += w_c;
+            if crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.coarse_s {
+                self.finish_coarse(t_ns);
+            }
+        } else if self.phase == InsPhase::Fine && crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.duration_s {
+            self.phase = InsPhase::Navigating;
+        }
+
+        // corrected rate and specific force
+        let mut w_b = (w_c - self.gyro_bias).component_div(&self.gyro_scale.add_scalar(1.0));
+        let f_b = f_c - self.accel_bias;
+        if let Some(d) = &mut self.gyro_damping {
+            w_b = d.apply(&w_b);
+        }
+        self.last_f_b = f_b;
+        self.last_w_b = w_b;
+        self.last_dt = dt;
+
+        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        if mechanizing {
+            let forcing = self.forcing(t_ns, &f_b, &w_b, dt);
+            let mut w_int = w_b;
+            if let (Some(pi), Some(m)) = (&mut self.pi, &self.mech) {
+                let g = normal_gravity(m.state.pos.lat_rad, m.state.pos.h_m);
+                w_int += pi.correction(&m.state.q_bn, &f_b, g, dt);
+            }
+            if let Some(m) = &mut self.mech {
+                m.step(&Increment { dtheta: w_int * dt, dv: f_b * dt, dt }, &forcing);
+            }
+            self.apply_due_outputs(t_ns);
+        } else {
+            // nothing to correct yet; outputs of an older alignment are dropped on arrival
+            self.pending.retain(|o| o.t_ns >= t_ns);
+        }
+        Ok(self.state(t_ns))
+    }
+
+    /// The paper's loops (nothing for the closed-loop filter).
+    fn forcing(&self, t_ns: i64, _f_b: &Vector3<f64>, w_b: &Vector3<f64>, _dt: f64) -> Forcing {
+        let mut total = Forcing::default();
+        if self.cfg.filter != FilterKind::Paper {
+            return total;
+        }
+        let Some(m) = &self.mech else { return total };
+        let p = &self.cfg.paper;
+        let gps = self.gps_present(t_ns).copied();
+        let gain = if gps.is_some() {
+            1.0
+        } else {
+            Kinematics::classify(self.stationary, w_b.z, p.manoeuvre_rate_deg_s.to_radians()).outage_gain(p)
+        };
+        if let (Some(b), Some(reference)) = (self.last_baro_m, self.baro_reference_m) {
+            let h_baro = b.value - reference + self.ins_height_reference_m;
+            total = damping::add(&total, &damping::vertical(p, gain, h_baro - m.state.pos.h_m));
+        }
+        if let Some(v) = gps.and_then(|g| g.vel_ned_m_s) {
+            let (r_m, r_n) = radii(m.state.pos.lat_rad);
+            let r = (r_m * r_n).sqrt() + m.state.pos.h_m;
+            total = damping::add(&total, &damping::horizontal(p, &(m.state.vel_ned - v), r));
+        }
+        total
+    }
+
+    fn apply_due_outputs(&mut self, t_ns: i64) {
+        while let Some(o) = self.pending.front() {
+            if o.t_ns + self.delay_ns > t_ns {
+                break;
+            }
+            let Some(o) = self.pending.pop_front() else { break };
+            if o.t_ns < self.align_start_ns {
+                self.stats.stale_outputs_dropped += 1;
+                continue;
+            }
+            if let Some(m) = &mut self.mech {
+                let c = &o.correction;
+                if !c.is_zero() {
+                    let s = m.state;
+                    let pos = offset_geodetic_small(&s.pos, &c.d_pos_ned);
+                    let q = crate::attitude::rotation(&c.d_att) * s.q_bn;
+                    m.set_state(NavState { pos, vel_ned: s.vel_ned + c.d_vel_ned, q_bn: q });
+                    self.gyro_bias += c.d_gyro_bias;
+                    self.accel_bias += c.d_accel_bias;
+                    self.gyro_scale += c.d_gyro_scale;
+                    self.stats.corrections_applied += 1;
+                }
+            }
+            self.applied_through = o.seq;
+            self.last_output = Some(o);
+        }
+    }
+
+    fn state(&mut self, t_ns: i64) -> InsState {
+        self.seq += 1;
+        let (pos, vel, q) = match (&self.mech, &self.last_gps) {
+            (Some(m), _) => (m.state.pos, m.state.vel_ned, m.state.q_bn),
+            (None, Some(g)) => (g.value.pos, Vector3::zeros(), nalgebra::UnitQuaternion::identity()),
+            (None, None) => (Geodetic::default(), Vector3::zeros(), nalgebra::UnitQuaternion::identity()),
+        };
+        InsState {
+            t_ns,
+            seq: self.seq,
+            phase: if self.mech.is_some() { self.phase } else { self.phase.min_waiting() },
+            align_epoch: self.align_epoch,
+            pos,
+            vel_ned: vel,
+            q_bn: q,
+            f_b: self.last_f_b,
+            w_b: self.last_w_b,
+            dt_s: self.last_dt,
+            gyro_bias: self.gyro_bias,
+            accel_bias: self.accel_bias,
+            gyro_scale: self.gyro_scale,
+            stationary: self.stationary,
+            baro_reference_m: self.baro_reference_m,
+            applied_through: self.applied_through,
+        }
+    }
+
+    /// Apply an offset to the solution (paper profile: the estimate not fed back).
+    pub fn corrected(&self, s: &InsState, offset: &InsCorrection) -> (Geodetic, Vector3<f64>, nalgebra::UnitQuaternion<f64>) {
+        if offset.is_zero() {
+            return (s.pos, s.vel_ned, s.q_bn);
+        }
+        (
+            offset_geodetic_small(&s.pos, &offset.d_pos_ned),
+            s.vel_ned + offset.d_vel_ned,
+            crate::attitude::rotation(&offset.d_att) * s.q_bn,
+        )
+    }
+}
+
+impl InsPhase {
+    /// Without a mechanization the phase is at most `Coarse`.
+    fn min_waiting(self) -> InsPhase {
+        match self {
+            InsPhase::Waiting | InsPhase::Coarse => self,
+            _ => InsPhase::Coarse,
+        }
+    }
+}
+
+/// Move `p` by a small NED offset (m) through the radii of curvature.
+pub fn offset_geodetic_small(p: &Geodetic, d: &Vector3<f64>) -> Geodetic {
+    let (r_m, r_n) = radii(p.lat_rad);
+    Geodetic {
+        lat_rad: p.lat_rad + d.x / (r_m + p.h_m),
+        lon_rad: p.lon_rad + d.y / ((r_n + p.h_m) * p.lat_rad.cos()),
+        h_m: p.h_m - d.z,
+    }
+}

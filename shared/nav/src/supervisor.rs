@@ -1,0 +1,206 @@
+//! The supervisor's mode machine, as a pure state transition: STARTUP → ALIGN → NAV ⇄ OUTAGE,
+//! and FAULT. It follows the strapdown (alignment), the GPS stream (validity, accuracy,
+//! timeout) and the filter (rejections, divergence), all in event time: a GPS timeout is
+//! stamped at the last fix's time plus the timeout, whenever it is noticed.
+
+use crate::config::NavConfig;
+use crate::messages::{EkfOutput, InsPhase, InsState, Mode, ModeChange, Reason};
+use crate::types::GpsFix;
+
+pub struct Supervisor {
+    timeout_ns: i64,
+    stale_ns: i64,
+    max_hacc: f64,
+    rejections_for_outage: u32,
+    mode: Mode,
+    align_epoch: u32,
+    last_good_fix_ns: Option<i64>,
+    consecutive_rejections: u32,
+    last_ins_ns: Option<i64>,
+    /// mode to return to when a fault clears
+    before_fault: Option<Mode>,
+    changes: Vec<ModeChange>,
+}
+
+impl Supervisor {
+    pub fn new(cfg: &NavConfig) -> Self {
+        Self {
+            timeout_ns: (cfg.gps.timeout_s * 1e9).round() as i64,
+            stale_ns: (cfg.supervisor.imu_stale_s * 1e9).round() as i64,
+            max_hacc: cfg.gps.max_hacc_m,
+            rejections_for_outage: cfg.supervisor.rejections_for_outage.max(1),
+            mode: Mode::Startup,
+            align_epoch: 0,
+            last_good_fix_ns: None,
+            consecutive_rejections: 0,
+            last_ins_ns: None,
+            before_fault: None,
+            changes: Vec::new(),
+        }
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Transitions since the last call.
+    pub fn take_changes(&mut self) -> std::vec::Drain<'_, ModeChange> {
+        self.changes.drain(..)
+    }
+
+    fn set(&mut self, t_ns: i64, mode: Mode, reason: Reason) {
+        self.mode = mode;
+        self.changes.push(ModeChange { t_ns, mode, reason });
+    }
+
+    fn gps_good(&self, t_ns: i64) -> bool {
+        self.last_good_fix_ns.is_some_and(|f| t_ns - f <= self.timeout_ns) && self.consecutive_rejections < self.rejections_for_outage
+    }
+
+    /// Deadlines that passed before `t_ns`: GPS timeout, IMU silence.
+    pub fn advance(&mut self, t_ns: i64) {
+        if self.mode == Mode::Nav {
+            match self.last_good_fix_ns {
+                Some(f) if t_ns - f > self.timeout_ns => self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout),
+                None => {}
+                _ => {}
+            }
+        }
+        if let Some(last) = self.last_ins_ns {
+            if t_ns - last > self.stale_ns && self.mode != Mode::Fault && self.mode != Mode::Startup {
+                self.before_fault = Some(self.mode);
+                self.set(last + self.stale_ns, Mode::Fault, Reason::ImuStale);
+            }
+        }
+    }
+
+    /// An INS state (the strapdown's alignment phase; the IMU's heartbeat).
+    pub fn on_ins(&mut self, s: &InsState) {
+        self.advance(s.t_ns);
+        self.last_ins_ns = Some(s.t_ns);
+        if self.mode == Mode::Fault && self.before_fault.is_some() {
+            let back = self.before_fault.take().unwrap_or(Mode::Align);
+            self.set(s.t_ns, back, Reason::ImuRecovered);
+        }
+        match s.phase {
+            InsPhase::Waiting | InsPhase::Coarse | InsPhase::Fine => {
+                if matches!(self.mode, Mode::Nav | Mode::Outage) || (self.mode == Mode::Align && s.align_epoch != self.align_epoch && self.align_epoch != 0) {
+                    self.set(s.t_ns, Mode::Align, Reason::AlignmentRestarted);
+                } else if self.mode == Mode::Startup && s.phase != InsPhase::Waiting {
+                    self.set(s.t_ns, Mode::Align, Reason::AlignmentStarted);
+                }
+                if s.phase != InsPhase::Waiting {
+                    self.align_epoch = s.align_epoch;
+                }
+            }
+            InsPhase::Navigating => {
+                if matches!(self.mode, Mode::Align | Mode::Startup) {
+                    if self.gps_good(s.t_ns) {
+                        self.set(s.t_ns, Mode::Nav, Reason::Aligned);
+                    } else {
+                        self.set(s.t_ns, Mode::Outage, Reason::AlignedWithoutGps);
+                    }
+                }
+            }
+        }
+    }
+
+    /// A GPS report.
+    pub fn on_gps(&mut self, f: &GpsFix) {
+        self.advance(f.t_ns);
+        let accurate = f.hacc_m.is_none_or(|h| h <= self.max_hacc);
+        if f.valid && accurate {
+            self.last_good_fix_ns = Some(f.t_ns);
+            if self.mode == Mode::Outage && self.consecutive_rejections < self.rejections_for_outage {
+                self.set(f.t_ns, Mode::Nav, Reason::GpsRecovered);
+            }
+        } else if self.mode == Mode::Nav {
+            let reason = if f.valid { Reason::GpsPoorAccuracy } else { Reason::GpsInvalid };
+            self.last_good_fix_ns = None;
+            self.set(f.t_ns, Mode::Outage, reason);
+        }
+    }
+
+    /// A filter output (rejections, divergence).
+    pub fn on_ekf(&mut self, o: &EkfOutput) {
+        self.advance(o.t_ns);
+        if o.gps_rejected {
+            self.consecutive_rejections += 1;
+            if self.consecutive_rejections >= self.rejections_for_outage && self.mode == Mode::Nav {
+                self.set(o.t_ns, Mode::Outage, Reason::GpsRejected);
+            }
+        } else if o.gps_fused {
+            self.consecutive_rejections = 0;
+            if self.mode == Mode::Outage && self.gps_good(o.t_ns) {
+                self.set(o.t_ns, Mode::Nav, Reason::GpsRecovered);
+            }
+        }
+        if o.diverged && self.mode != Mode::Fault {
+            self.before_fault = None;
+            self.set(o.t_ns, Mode::Fault, Reason::FilterDiverged);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::InsPhase;
+    use nalgebra::{UnitQuaternion, Vector3};
+    use strapnav_earth::Geodetic;
+
+    fn ins(t_s: f64, phase: InsPhase) -> InsState {
+        InsState {
+            t_ns: (t_s * 1e9) as i64,
+            seq: 0,
+            phase,
+            align_epoch: 1,
+            pos: Geodetic::default(),
+            vel_ned: Vector3::zeros(),
+            q_bn: UnitQuaternion::identity(),
+            f_b: Vector3::zeros(),
+            w_b: Vector3::zeros(),
+            dt_s: 0.01,
+            gyro_bias: Vector3::zeros(),
+            accel_bias: Vector3::zeros(),
+            gyro_scale: Vector3::zeros(),
+            stationary: false,
+            baro_reference_m: None,
+            applied_through: 0,
+        }
+    }
+
+    fn fix(t_s: f64) -> GpsFix {
+        GpsFix { valid: true, hacc_m: Some(2.0), ..GpsFix::no_fix((t_s * 1e9) as i64) }
+    }
+
+    #[test]
+    fn outage_is_declared_at_the_deadline_and_ends_at_the_first_good_fix() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        assert_eq!(s.mode(), Mode::Nav);
+        for k in 1..40 {
+            s.on_ins(&ins(1.0 + k as f64 * 0.1, InsPhase::Navigating));
+        }
+        assert_eq!(s.mode(), Mode::Outage);
+        s.on_gps(&fix(5.0));
+        assert_eq!(s.mode(), Mode::Nav);
+        let changes: Vec<ModeChange> = s.take_changes().collect();
+        let outage = changes.iter().find(|c| c.mode == Mode::Outage).unwrap();
+        assert_eq!(outage.t_ns, 2_000_000_000, "0.5 s + 1.5 s");
+        assert_eq!(outage.reason, Reason::GpsTimeout);
+        assert_eq!(changes.last().unwrap().reason, Reason::GpsRecovered);
+    }
+
+    #[test]
+    fn a_no_fix_report_is_an_outage_at_once() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_gps(&fix(0.0));
+        s.on_ins(&ins(0.1, InsPhase::Navigating));
+        s.on_gps(&GpsFix::no_fix(200_000_000));
+        assert_eq!(s.mode(), Mode::Outage);
+        assert_eq!(s.take_changes().last().unwrap().reason, Reason::GpsInvalid);
+    }
+}

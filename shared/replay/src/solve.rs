@@ -1,0 +1,70 @@
+//! Offline solving: a dataset directory through the in-process pipeline into `solution.csv`.
+
+use crate::convert::solution_row;
+use crate::merge::DatasetInputs;
+use std::path::Path;
+use strapnav_earth::magnetic::CivilDate;
+use strapnav_io::{BadRowSummary, CsvError, CsvWriter, Dataset, DatasetError, SolutionRow};
+use strapnav_nav::pipeline::{Input, Pipeline, PipelineStats};
+use strapnav_nav::{ConfigError, NavConfig};
+
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("{path}: cannot create: {source}")]
+    Create { path: String, source: std::io::Error },
+}
+
+/// What a solve did.
+#[derive(Debug, Clone)]
+pub struct SolveSummary {
+    pub inputs: u64,
+    pub imu_samples: u64,
+    pub rows: u64,
+    pub bad_rows: Vec<BadRowSummary>,
+    pub unrepresentable_times: u64,
+    pub stats: PipelineStats,
+}
+
+/// Solve `ds` with `cfg` on `date`, writing `out/solution.csv`; `progress(imu_samples)` is
+/// called every 10 000 IMU samples.
+pub fn solve(ds: &Dataset, cfg: &NavConfig, date: CivilDate, out: &Path, mut progress: impl FnMut(u64)) -> Result<SolveSummary, SolveError> {
+    std::fs::create_dir_all(out).map_err(|source| SolveError::Create { path: out.display().to_string(), source })?;
+    let mut pipeline = Pipeline::new(cfg, date)?;
+    let mut inputs = DatasetInputs::open(ds)?;
+    let mut writer = CsvWriter::<SolutionRow>::create(&out.join("solution.csv"))?;
+    let (mut n, mut imu, mut rows) = (0u64, 0u64, 0u64);
+    while let Some(input) = inputs.next_input()? {
+        n += 1;
+        if matches!(input, Input::Imu(_)) {
+            imu += 1;
+            if imu % 10_000 == 0 {
+                progress(imu);
+            }
+        }
+        pipeline.push(&input);
+        for s in pipeline.take_solutions() {
+            writer.write(&solution_row(&s))?;
+            rows += 1;
+        }
+    }
+    for s in pipeline.finish() {
+        writer.write(&solution_row(&s))?;
+        rows += 1;
+    }
+    writer.finish()?;
+    progress(imu);
+    Ok(SolveSummary {
+        inputs: n,
+        imu_samples: imu,
+        rows,
+        bad_rows: inputs.summaries(),
+        unrepresentable_times: inputs.unrepresentable(),
+        stats: pipeline.stats(),
+    })
+}
