@@ -120,12 +120,26 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
     }
     let refused: u64 = s.refused.iter().sum();
     if refused > 0 {
-        println!("inputs refused (imu, gps, baro, mag): {:?}; first: {}", s.refused, s.refusals.first().map(|e| e.to_string()).unwrap_or_default());
+        println!(
+            "inputs refused (imu, gps, baro, mag): {:?}; first: {}",
+            s.refused,
+            s.refusals.first().map(|e| e.to_string()).unwrap_or_default()
+        );
     }
     let e = &s.ekf;
     println!(
         "filter: GPS fused {} rejected {} (re-anchored {}), baro {} / {}, mag {} / {}, NHC {} / {}, ZUPT {} / {}",
-        e.gps_fused, e.gps_rejected, e.gps_resets, e.baro_fused, e.baro_rejected, e.mag_fused, e.mag_rejected, e.nhc_fused, e.nhc_rejected, e.zupt_fused, e.zupt_rejected
+        e.gps_fused,
+        e.gps_rejected,
+        e.gps_resets,
+        e.baro_fused,
+        e.baro_rejected,
+        e.mag_fused,
+        e.mag_rejected,
+        e.nhc_fused,
+        e.nhc_rejected,
+        e.zupt_fused,
+        e.zupt_rejected
     );
     for c in &s.mode_changes {
         println!("mode {:>9.2} s {:?}: {}", strapnav_nav::time::ns_to_s(c.t_ns), c.mode, c.reason.describe());

@@ -41,7 +41,12 @@ pub struct CoarseAlignment {
 
 impl CoarseSums {
     /// Level, find north, calibrate. `None` without a GPS position or IMU samples.
-    pub fn solve(&self, declination: f64, mag_cal: &MagCalibration, heading_without_mag: f64) -> Option<CoarseAlignment> {
+    pub fn solve(
+        &self,
+        declination: f64,
+        mag_cal: &MagCalibration,
+        heading_without_mag: f64,
+    ) -> Option<CoarseAlignment> {
         if self.n_imu == 0 || self.n_gps == 0 {
             return None;
         }

@@ -38,7 +38,11 @@ impl std::str::FromStr for FilterKind {
         match s {
             "paper" => Ok(FilterKind::Paper),
             "eskf" => Ok(FilterKind::Eskf),
-            _ => Err(ConfigError::BadValue { key: "filter".into(), value: s.into(), message: "expected paper or eskf".into() }),
+            _ => Err(ConfigError::BadValue {
+                key: "filter".into(),
+                value: s.into(),
+                message: "expected paper or eskf".into(),
+            }),
         }
     }
 }
@@ -132,13 +136,20 @@ pub struct GpsConfig {
     pub default_sacc_m_s: f64,
     /// Share of the position error variance that is time-correlated (Gauss-Markov state).
     pub correlated_fraction: f64,
-    /// Correlation time of the position error (s).
+    /// Correlation time of the horizontal position error (s).
     pub correlation_time_s: f64,
+    /// Correlation time of the vertical position error (s).
+    pub vertical_correlation_time_s: f64,
     /// Innovation gate (σ) and consecutive rejections before the filter re-anchors to GPS.
     pub gate_sigma: f64,
     pub reset_after_rejections: u32,
     /// Use GPS velocity.
     pub use_velocity: bool,
+    /// Fuse GPS height while navigating. Receivers' height errors wander for minutes; fused
+    /// while parked (the alignment) they anchor the barometer's height reference, fused while
+    /// driving their running mean would become relative height error (default off: the
+    /// barometer carries the relative height).
+    pub height_while_navigating: bool,
 }
 
 /// `[baro]`
@@ -340,9 +351,11 @@ impl Default for GpsConfig {
             default_sacc_m_s: 0.2,
             correlated_fraction: 0.9,
             correlation_time_s: 60.0,
+            vertical_correlation_time_s: 60.0,
             gate_sigma: 5.0,
             reset_after_rejections: 5,
             use_velocity: true,
+            height_while_navigating: false,
         }
     }
 }
@@ -371,7 +384,13 @@ impl Default for MagConfig {
 
 impl Default for NhcConfig {
     fn default() -> Self {
-        Self { enabled: true, sigma_lateral_m_s: 0.1, sigma_vertical_m_s: 0.1, lever_arm_m: [0.0; 3], min_speed_m_s: 1.0 }
+        Self {
+            enabled: true,
+            sigma_lateral_m_s: 0.1,
+            sigma_vertical_m_s: 0.1,
+            lever_arm_m: [0.0; 3],
+            min_speed_m_s: 1.0,
+        }
     }
 }
 
@@ -434,6 +453,13 @@ impl Default for OutputConfig {
     }
 }
 
+impl GpsConfig {
+    /// Correlation time of the GPS position error per NED axis (s).
+    pub fn correlation_times(&self) -> [f64; 3] {
+        [self.correlation_time_s, self.correlation_time_s, self.vertical_correlation_time_s]
+    }
+}
+
 impl NavConfig {
     /// Parse TOML (`origin` names it in messages) and validate.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
@@ -467,8 +493,11 @@ impl NavConfig {
                 }
                 node = table.entry(part.to_string()).or_insert(toml::Value::Boolean(false));
             }
-            *node = parse_literal(value)
-                .map_err(|message| ConfigError::BadValue { key: key.into(), value: value.into(), message })?;
+            *node = parse_literal(value).map_err(|message| ConfigError::BadValue {
+                key: key.into(),
+                value: value.into(),
+                message,
+            })?;
         }
         let text = toml::to_string(&root).map_err(|e| ConfigError::Invalid(e.to_string()))?;
         let c: NavConfig =
@@ -487,20 +516,28 @@ impl NavConfig {
             return bad("align.duration_s must be ≥ 0, align.coarse_s and align.window_s > 0".into());
         }
         if self.align.coarse_s > self.align.duration_s && self.align.duration_s > 0.0 {
-            return bad(format!("align.coarse_s = {} exceeds align.duration_s = {}", self.align.coarse_s, self.align.duration_s));
+            return bad(format!(
+                "align.coarse_s = {} exceeds align.duration_s = {}",
+                self.align.coarse_s, self.align.duration_s
+            ));
         }
         if !(self.ekf.predict_interval_s > 0.0 && self.ekf.predict_interval_s <= 1.0) {
             return bad("ekf.predict_interval_s must be in (0, 1]".into());
         }
         let d = self.ekf.correction_delay_s;
         if !(d > 0.0 && d <= 1.0) {
-            return bad(format!("ekf.correction_delay_s = {d} must be in (0, 1] (the strapdown needs at least one IMU period)"));
+            return bad(format!(
+                "ekf.correction_delay_s = {d} must be in (0, 1] (the strapdown needs at least one IMU period)"
+            ));
         }
         if d * self.imu.rate_hz < 1.0 {
             return bad(format!("ekf.correction_delay_s = {d} is shorter than one IMU period"));
         }
-        if !(self.gps.timeout_s > 0.0 && self.gps.correlation_time_s > 0.0) {
-            return bad("gps.timeout_s and gps.correlation_time_s must be > 0".into());
+        if !(self.gps.timeout_s > 0.0
+            && self.gps.correlation_time_s > 0.0
+            && self.gps.vertical_correlation_time_s > 0.0)
+        {
+            return bad("gps.timeout_s and the gps correlation times must be > 0".into());
         }
         if !(0.0..=0.99).contains(&self.gps.correlated_fraction) {
             return bad("gps.correlated_fraction must be in [0, 0.99]".into());
@@ -562,7 +599,14 @@ mod tests {
     #[test]
     fn overrides_set_existing_keys_and_refuse_unknown_ones() {
         let c = NavConfig::default();
-        let d = c.with_overrides(&["filter=paper", "paper.c1=0.6", "gps.lever_arm_m=[0.1, 0, -1]", "mag.declination_deg=4.5"]).unwrap();
+        let d = c
+            .with_overrides(&[
+                "filter=paper",
+                "paper.c1=0.6",
+                "gps.lever_arm_m=[0.1, 0, -1]",
+                "mag.declination_deg=4.5",
+            ])
+            .unwrap();
         assert_eq!(d.filter, FilterKind::Paper);
         assert_eq!(d.paper.c1, 0.6);
         assert_eq!(d.gps.lever_arm_m, [0.1, 0.0, -1.0]);

@@ -87,7 +87,9 @@ impl GyroDamping {
     pub fn apply(&mut self, w: &Vector3<f64>) -> Vector3<f64> {
         let out = match self.prev {
             None => *w,
-            Some(p) => w.component_mul(&Vector3::repeat(1.0).zip_map(&self.kg, |o, k| o - k)) + p.component_mul(&self.kg),
+            Some(p) => {
+                w.component_mul(&Vector3::repeat(1.0).zip_map(&self.kg, |o, k| o - k)) + p.component_mul(&self.kg)
+            }
         };
         self.prev = Some(out);
         out

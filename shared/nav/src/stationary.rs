@@ -56,7 +56,8 @@ impl StationaryDetector {
             return false;
         }
         let n = self.window.len() as f64;
-        let (mut sa, mut sa2, mut sg, mut sg2) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let (mut sa, mut sa2, mut sg, mut sg2) =
+            (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for (a, g) in &self.window {
             sa += a;
             sa2 += a.component_mul(a);
@@ -102,7 +103,13 @@ mod tests {
     use super::*;
 
     fn detector() -> StationaryDetector {
-        StationaryDetector::new(Thresholds { len: 50, accel_std_max: 0.25, gyro_std_max: 1f64.to_radians(), shift_max: 0.05, settle: 100 })
+        StationaryDetector::new(Thresholds {
+            len: 50,
+            accel_std_max: 0.25,
+            gyro_std_max: 1f64.to_radians(),
+            shift_max: 0.05,
+            settle: 100,
+        })
     }
 
     #[test]

@@ -139,7 +139,8 @@ impl Strapdown {
             applied_through: 0,
             last_output: None,
             seq: 0,
-            pi: (paper && cfg.mag.enabled).then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki, cfg.paper.accel_gate_m_s2)),
+            pi: (paper && cfg.mag.enabled)
+                .then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki, cfg.paper.accel_gate_m_s2)),
             gyro_damping: (paper && cfg.paper.gyro_damping).then(|| GyroDamping::new(cfg.paper.kg)),
             last_f_b: Vector3::zeros(),
             last_w_b: Vector3::zeros(),
@@ -249,7 +250,9 @@ impl Strapdown {
 
     fn finish_coarse(&mut self, t_ns: i64) {
         // position: GPS; without a fix yet, keep averaging
-        let Some(pos0) = (self.coarse.n_gps > 0).then(|| Geodetic::from_ecef(&(self.coarse.gps_ecef / self.coarse.n_gps as f64))) else {
+        let Some(pos0) =
+            (self.coarse.n_gps > 0).then(|| Geodetic::from_ecef(&(self.coarse.gps_ecef / self.coarse.n_gps as f64)))
+        else {
             return;
         };
         if self.field.is_none() {
@@ -334,7 +337,9 @@ impl Strapdown {
             if crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.coarse_s {
                 self.finish_coarse(t_ns);
             }
-        } else if self.phase == InsPhase::Fine && crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.duration_s {
+        } else if self.phase == InsPhase::Fine
+            && crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.duration_s
+        {
             self.phase = InsPhase::Navigating;
         }
 
@@ -449,7 +454,11 @@ impl Strapdown {
     }
 
     /// Apply an offset to the solution (paper profile: the estimate not fed back).
-    pub fn corrected(&self, s: &InsState, offset: &InsCorrection) -> (Geodetic, Vector3<f64>, nalgebra::UnitQuaternion<f64>) {
+    pub fn corrected(
+        &self,
+        s: &InsState,
+        offset: &InsCorrection,
+    ) -> (Geodetic, Vector3<f64>, nalgebra::UnitQuaternion<f64>) {
         if offset.is_zero() {
             return (s.pos, s.vel_ned, s.q_bn);
         }

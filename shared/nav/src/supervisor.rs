@@ -54,14 +54,17 @@ impl Supervisor {
     }
 
     fn gps_good(&self, t_ns: i64) -> bool {
-        self.last_good_fix_ns.is_some_and(|f| t_ns - f <= self.timeout_ns) && self.consecutive_rejections < self.rejections_for_outage
+        self.last_good_fix_ns.is_some_and(|f| t_ns - f <= self.timeout_ns)
+            && self.consecutive_rejections < self.rejections_for_outage
     }
 
     /// Deadlines that passed before `t_ns`: GPS timeout, IMU silence.
     pub fn advance(&mut self, t_ns: i64) {
         if self.mode == Mode::Nav {
             match self.last_good_fix_ns {
-                Some(f) if t_ns - f > self.timeout_ns => self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout),
+                Some(f) if t_ns - f > self.timeout_ns => {
+                    self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout)
+                }
                 None => {}
                 _ => {}
             }
@@ -84,7 +87,9 @@ impl Supervisor {
         }
         match s.phase {
             InsPhase::Waiting | InsPhase::Coarse | InsPhase::Fine => {
-                if matches!(self.mode, Mode::Nav | Mode::Outage) || (self.mode == Mode::Align && s.align_epoch != self.align_epoch && self.align_epoch != 0) {
+                if matches!(self.mode, Mode::Nav | Mode::Outage)
+                    || (self.mode == Mode::Align && s.align_epoch != self.align_epoch && self.align_epoch != 0)
+                {
                     self.set(s.t_ns, Mode::Align, Reason::AlignmentRestarted);
                 } else if self.mode == Mode::Startup && s.phase != InsPhase::Waiting {
                     self.set(s.t_ns, Mode::Align, Reason::AlignmentStarted);

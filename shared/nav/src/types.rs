@@ -69,7 +69,15 @@ pub struct GpsFix {
 impl GpsFix {
     /// A "no fix" report at `t_ns`.
     pub fn no_fix(t_ns: i64) -> Self {
-        Self { t_ns, valid: false, pos: Geodetic::default(), vel_ned_m_s: None, hacc_m: None, vacc_m: None, sacc_m_s: None }
+        Self {
+            t_ns,
+            valid: false,
+            pos: Geodetic::default(),
+            vel_ned_m_s: None,
+            hacc_m: None,
+            vacc_m: None,
+            sacc_m_s: None,
+        }
     }
 
     pub fn validate(&self) -> Result<(), InputError> {
@@ -117,7 +125,12 @@ impl BaroSample {
             return Err(InputError::NonFinite { sensor: "baro", t_ns, what: "pressure" });
         }
         if !(1_000.0..=120_000.0).contains(&self.pressure_pa) {
-            return Err(InputError::OutOfRange { sensor: "baro", t_ns, what: "pressure (Pa)", value: self.pressure_pa });
+            return Err(InputError::OutOfRange {
+                sensor: "baro",
+                t_ns,
+                what: "pressure (Pa)",
+                value: self.pressure_pa,
+            });
         }
         Ok(())
     }

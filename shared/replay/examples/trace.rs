@@ -1,5 +1,5 @@
 //! Print the strapdown's state flags over a time window of a dataset (diagnostics):
-//! `cargo run --release -p strapnav-replay --example trace -- DATASET FROM_S TO_S [EVERY]`.
+//! `cargo run --release -p strapnav-replay --example trace -- DATASET FROM_S TO_S EVERY [KEY=VALUE...]`.
 
 use strapnav_io::Dataset;
 use strapnav_nav::NavConfig;
@@ -13,7 +13,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let to: f64 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(f64::MAX);
     let every: u64 = args.get(4).map(|s| s.parse()).transpose()?.unwrap_or(10);
     let date = ds.meta.date.ok_or("dataset date")?;
-    let mut p = Pipeline::new(&NavConfig::default(), date)?;
+    let sets: Vec<String> = args.iter().skip(5).cloned().collect();
+    let mut p = Pipeline::new(&NavConfig::default().with_overrides(&sets)?, date)?;
     let mut inputs = DatasetInputs::open(&ds)?;
     let mut k = 0u64;
     while let Some(i) = inputs.next_input()? {
@@ -22,10 +23,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t = s.t_ns as f64 / 1e9;
             k += 1;
             if t >= from && t <= to && k % every == 0 {
+                let (gm, mag, baro) = p.ekf().auxiliary_estimates();
                 println!(
-                    "{t:8.2} {:?} still={} v=({:.3},{:.3},{:.3}) bg=({:.2e},{:.2e},{:.2e}) ba=({:.3},{:.3},{:.3})",
-                    st.phase, st.stationary, st.vel_ned.x, st.vel_ned.y, st.vel_ned.z, st.gyro_bias.x, st.gyro_bias.y, st.gyro_bias.z,
-                    st.accel_bias.x, st.accel_bias.y, st.accel_bias.z
+                    "{t:8.2} {:?} still={} h={:.2} v=({:.3},{:.3},{:.3}) bg=({:.2e},{:.2e},{:.2e}) ba=({:.3},{:.3},{:.3}) sg=({:.3},{:.3},{:.3}) gm=({:.2},{:.2},{:.2}) mag=({:.2},{:.2},{:.2}) baro={:.2}",
+                    st.phase,
+                    st.stationary,
+                    st.pos.h_m,
+                    st.vel_ned.x,
+                    st.vel_ned.y,
+                    st.vel_ned.z,
+                    st.gyro_bias.x,
+                    st.gyro_bias.y,
+                    st.gyro_bias.z,
+                    st.accel_bias.x,
+                    st.accel_bias.y,
+                    st.accel_bias.z,
+                    st.gyro_scale.x,
+                    st.gyro_scale.y,
+                    st.gyro_scale.z,
+                    gm.x,
+                    gm.y,
+                    gm.z,
+                    mag.x,
+                    mag.y,
+                    mag.z,
+                    baro.unwrap_or(f64::NAN)
                 );
             }
         }

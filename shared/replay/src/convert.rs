@@ -15,7 +15,11 @@ pub trait ToInput {
 
 impl ToInput for ImuRow {
     fn to_input(&self) -> Option<Input> {
-        Some(Input::Imu(ImuSample { t_ns: s_to_ns(self.t)?, gyro_rad_s: self.gyro_rad_s.into(), accel_m_s2: self.accel_m_s2.into() }))
+        Some(Input::Imu(ImuSample {
+            t_ns: s_to_ns(self.t)?,
+            gyro_rad_s: self.gyro_rad_s.into(),
+            accel_m_s2: self.accel_m_s2.into(),
+        }))
     }
 }
 
@@ -39,7 +43,11 @@ impl ToInput for GpsRow {
 
 impl ToInput for BaroRow {
     fn to_input(&self) -> Option<Input> {
-        Some(Input::Baro(BaroSample { t_ns: s_to_ns(self.t)?, pressure_pa: self.pressure_pa, temperature_c: self.temperature_c }))
+        Some(Input::Baro(BaroSample {
+            t_ns: s_to_ns(self.t)?,
+            pressure_pa: self.pressure_pa,
+            temperature_c: self.temperature_c,
+        }))
     }
 }
 

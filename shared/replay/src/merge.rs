@@ -60,11 +60,8 @@ impl DatasetInputs {
             self.baro.as_ref().and_then(|s| s.head),
             self.mag.as_ref().and_then(|s| s.head),
         ];
-        let best = heads
-            .iter()
-            .enumerate()
-            .filter_map(|(k, h)| h.map(|i| (i.t_ns(), k, i)))
-            .min_by_key(|&(t, k, _)| (t, k));
+        let best =
+            heads.iter().enumerate().filter_map(|(k, h)| h.map(|i| (i.t_ns(), k, i))).min_by_key(|&(t, k, _)| (t, k));
         let Some((_, k, input)) = best else { return Ok(None) };
         match k {
             0 => self.imu.advance()?,

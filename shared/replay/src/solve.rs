@@ -33,7 +33,13 @@ pub struct SolveSummary {
 
 /// Solve `ds` with `cfg` on `date`, writing `out/solution.csv`; `progress(imu_samples)` is
 /// called every 10 000 IMU samples.
-pub fn solve(ds: &Dataset, cfg: &NavConfig, date: CivilDate, out: &Path, mut progress: impl FnMut(u64)) -> Result<SolveSummary, SolveError> {
+pub fn solve(
+    ds: &Dataset,
+    cfg: &NavConfig,
+    date: CivilDate,
+    out: &Path,
+    mut progress: impl FnMut(u64),
+) -> Result<SolveSummary, SolveError> {
     std::fs::create_dir_all(out).map_err(|source| SolveError::Create { path: out.display().to_string(), source })?;
     let mut pipeline = Pipeline::new(cfg, date)?;
     let mut inputs = DatasetInputs::open(ds)?;

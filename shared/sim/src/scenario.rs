@@ -178,7 +178,7 @@ pub struct Vibration {
     /// Road vibration RMS of the angular rate at the reference speed (deg/s).
     pub road_gyro_rms_deg_s: [f64; 3],
     pub road_ref_speed_mps: f64,
-    /// Band of the road tones (Hz).
+    /// Band of the road tones (Hz); below ~3 Hz the body moves as a whole (truth, not vibration).
     pub road_band_hz: [f64; 2],
     /// Tones per axis in the road mix.
     pub road_tones: u32,
@@ -379,7 +379,9 @@ impl Default for Imu {
 impl Default for Vibration {
     fn default() -> Self {
         // a petrol four-cylinder car: idle 800 rpm → 26.7 Hz firing tone; road vibration
-        // ~0.4 m/s² RMS vertical at 15 m/s (body bounce to wheel hop, 1–25 Hz)
+        // ~0.4 m/s² RMS vertical at 15 m/s, 4–30 Hz (wheel hop, road texture). The body's own
+        // bounce and pitch modes (1–2 Hz) move the whole vehicle: they belong to the truth
+        // trajectory, not to the sensor error, and are not simulated.
         Self {
             enabled: true,
             idle_rpm: 800.0,
@@ -391,7 +393,7 @@ impl Default for Vibration {
             road_accel_rms_m_s2: [0.15, 0.20, 0.40],
             road_gyro_rms_deg_s: [0.35, 0.40, 0.15],
             road_ref_speed_mps: 15.0,
-            road_band_hz: [1.0, 25.0],
+            road_band_hz: [4.0, 30.0],
             road_tones: 24,
         }
     }

@@ -23,9 +23,9 @@ use nalgebra::Vector3;
 use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
 use std::collections::VecDeque;
 use strapnav_earth::atmosphere::altitude_from_pressure;
+use strapnav_earth::earth_rate_ned;
 use strapnav_earth::geodesy::ned_difference;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
-use strapnav_earth::earth_rate_ned;
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
 
 /// What the filter counted.
@@ -71,7 +71,14 @@ fn correction_of(x: &StateVec) -> InsCorrection {
 }
 
 fn subtract(x: &mut StateVec, c: &InsCorrection) {
-    for (blk, v) in [(POS, c.d_pos_ned), (VEL, c.d_vel_ned), (ATT, c.d_att), (BG, c.d_gyro_bias), (BA, c.d_accel_bias), (SG, c.d_gyro_scale)] {
+    for (blk, v) in [
+        (POS, c.d_pos_ned),
+        (VEL, c.d_vel_ned),
+        (ATT, c.d_att),
+        (BG, c.d_gyro_bias),
+        (BA, c.d_accel_bias),
+        (SG, c.d_gyro_scale),
+    ] {
         for k in 0..3 {
             x[blk.at(k)] -= v[k];
         }
@@ -203,7 +210,11 @@ impl Ekf {
         if c.mag.enabled && c.mag.estimate_hard_iron {
             set(&mut d, MAG, [c.mag.hard_iron_sigma_ut; 3]);
         }
-        d[BARO.start] = 1.0;
+        // the height reference came from the GPS heights averaged over the coarse alignment,
+        // whose error is the receiver's vertical error: that is the baro bias's uncertainty
+        let vacc = c.gps.default_vacc_m.max(self.gm_sigma.z / c.gps.correlated_fraction.max(0.01).sqrt());
+        d[POS.at(2)] = vacc * vacc;
+        d[BARO.start] = vacc * vacc;
         self.p = Cov::from_diagonal(&d);
         self.t_p = s.t_ns;
         self.next_predict_ns = s.t_ns + self.interval_ns;
@@ -239,7 +250,8 @@ impl Ekf {
     fn outage_gain(&self) -> f64 {
         let p = &self.cfg.paper;
         match &self.ins {
-            Some(s) => crate::damping::Kinematics::classify(s.stationary, s.w_b.z, p.manoeuvre_rate_deg_s.to_radians()).outage_gain(p),
+            Some(s) => crate::damping::Kinematics::classify(s.stationary, s.w_b.z, p.manoeuvre_rate_deg_s.to_radians())
+                .outage_gain(p),
             None => 1.0,
         }
     }
@@ -256,7 +268,15 @@ impl Ekf {
         } else {
             (c_bn * s.f_b, s.w_b)
         };
-        let m = ModelInputs { lat_rad: s.pos.lat_rad, h_m: s.pos.h_m, v_ned: s.vel_ned, c_bn, f_ned, w_b, gyro_scale: s.gyro_scale };
+        let m = ModelInputs {
+            lat_rad: s.pos.lat_rad,
+            h_m: s.pos.h_m,
+            v_ned: s.vel_ned,
+            c_bn,
+            f_ned,
+            w_b,
+            gyro_scale: s.gyro_scale,
+        };
         let loops = self.loop_gains(t_ns);
         let f = model::system_matrix(&m, &self.cfg, &loops);
         let a = f.transition_minus_identity(dt);
@@ -265,7 +285,10 @@ impl Ekf {
         let p = a.congruence_plus_identity(&self.p) + q;
         self.p = (p + p.transpose()) * 0.5;
         // the nominal GPS error decays like the process it models
-        self.gm *= (-dt / self.cfg.gps.correlation_time_s).exp();
+        let tau = self.cfg.gps.correlation_times();
+        for k in 0..3 {
+            self.gm[k] *= (-dt / tau[k]).exp();
+        }
         self.t_p = t_ns;
         self.last_mean_w_b = w_b;
         self.acc = Accum::default();
@@ -349,14 +372,20 @@ impl Ekf {
                 &w_earth_b,
                 &s.gyro_scale,
                 self.cfg.zupt.rate_sigma_deg_s.to_radians(),
-                self.cfg.ekf.estimate_gyro_scale,
             ));
             let (f, r) = self.fuse(&obs, 5.0);
             self.stats.zupt_fused += u64::from(f);
             self.stats.zupt_rejected += u64::from(r);
         } else if self.cfg.nhc.enabled && speed > self.cfg.nhc.min_speed_m_s {
             let n = &self.cfg.nhc;
-            let obs = aiding::vehicle::nhc(&c_bn, &s.vel_ned, &self.last_mean_w_b, &Vector3::from(n.lever_arm_m), n.sigma_lateral_m_s, n.sigma_vertical_m_s);
+            let obs = aiding::vehicle::nhc(
+                &c_bn,
+                &s.vel_ned,
+                &self.last_mean_w_b,
+                &Vector3::from(n.lever_arm_m),
+                n.sigma_lateral_m_s,
+                n.sigma_vertical_m_s,
+            );
             let (f, r) = self.fuse(&obs, 5.0);
             self.stats.nhc_fused += u64::from(f);
             self.stats.nhc_rejected += u64::from(r);
@@ -386,7 +415,10 @@ impl Ekf {
         let p_ins = crate::strapdown::offset_geodetic_small(&s.pos, &(s.vel_ned * dt));
         let nominal = crate::strapdown::offset_geodetic_small(&p_ins, &(lever + self.gm));
         let residual = ned_difference(&nominal, &fix.pos);
-        let obs = aiding::gps::position(&residual, &lever, &white);
+        let mut obs = aiding::gps::position(&residual, &lever, &white);
+        if s.phase == InsPhase::Navigating && !g.height_while_navigating && self.baro_bias.is_some() {
+            obs.truncate(2);
+        }
         // the fix is judged as a whole on its horizontal innovations
         let worst = obs[..2]
             .iter()
@@ -468,7 +500,14 @@ impl Ekf {
         self.predict_to(s.t_ns);
         let m_cal = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
         let estimate_hi = mc.estimate_hard_iron;
-        let Some(obs) = aiding::mag::heading_obs(&s.q_bn, &m_cal, &field.b_ned_ut, self.declination(), mc.heading_sigma_deg.to_radians(), estimate_hi) else {
+        let Some(obs) = aiding::mag::heading_obs(
+            &s.q_bn,
+            &m_cal,
+            &field.b_ned_ut,
+            self.declination(),
+            mc.heading_sigma_deg.to_radians(),
+            estimate_hi,
+        ) else {
             return Ok(());
         };
         let (f, r) = self.fuse(&[obs], mc.gate_sigma);
@@ -520,7 +559,13 @@ impl Ekf {
         if !u.is_zero() {
             self.pending.push_back((t_ns + self.delay_ns, self.seq, u));
         }
-        let sd = |blk: Block| Vector3::new(self.p[(blk.at(0), blk.at(0))].sqrt(), self.p[(blk.at(1), blk.at(1))].sqrt(), self.p[(blk.at(2), blk.at(2))].sqrt());
+        let sd = |blk: Block| {
+            Vector3::new(
+                self.p[(blk.at(0), blk.at(0))].sqrt(),
+                self.p[(blk.at(1), blk.at(1))].sqrt(),
+                self.p[(blk.at(2), blk.at(2))].sqrt(),
+            )
+        };
         let std_pos = sd(POS);
         let (fused, rejected) = std::mem::take(&mut self.epoch_flags);
         self.out.push(EkfOutput {

@@ -98,9 +98,9 @@ pub fn system_matrix(m: &ModelInputs, cfg: &NavConfig, loops: &LoopGains) -> Spa
     }
 
     // GPS position error: first-order Gauss-Markov
-    let tau = cfg.gps.correlation_time_s;
+    let tau = cfg.gps.correlation_times();
     for k in 0..3 {
-        f.push(GM.at(k), GM.at(k), -1.0 / tau);
+        f.push(GM.at(k), GM.at(k), -1.0 / tau[k]);
     }
     f
 }
@@ -127,7 +127,7 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
         q[(BG.at(k), BG.at(k))] = wg[k] * dt;
         q[(BA.at(k), BA.at(k))] = wa[k] * dt;
         q[(SG.at(k), SG.at(k))] = 1e-10 * dt;
-        q[(GM.at(k), GM.at(k))] = 2.0 * gm_sigma_ned[k].powi(2) / cfg.gps.correlation_time_s * dt;
+        q[(GM.at(k), GM.at(k))] = 2.0 * gm_sigma_ned[k].powi(2) / cfg.gps.correlation_times()[k] * dt;
         q[(MAG.at(k), MAG.at(k))] = 1e-4 * dt;
     }
     q[(BARO.start, BARO.start)] = cfg.baro.bias_walk_m_sqrt_s.powi(2) * dt;

@@ -43,8 +43,17 @@ pub const BARO: Block = Block { start: 24, len: 1 };
 pub const N: usize = 25;
 
 /// All blocks with their names (for messages and tests).
-pub const BLOCKS: [(&str, Block); 9] =
-    [("pos", POS), ("vel", VEL), ("att", ATT), ("bg", BG), ("ba", BA), ("sg", SG), ("gm", GM), ("mag", MAG), ("baro", BARO)];
+pub const BLOCKS: [(&str, Block); 9] = [
+    ("pos", POS),
+    ("vel", VEL),
+    ("att", ATT),
+    ("bg", BG),
+    ("ba", BA),
+    ("sg", SG),
+    ("gm", GM),
+    ("mag", MAG),
+    ("baro", BARO),
+];
 
 pub type StateVec = SVector<f64, N>;
 pub type Cov = SMatrix<f64, N, N>;

@@ -8,7 +8,11 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Position observations. `residual_ned`: measured antenna position minus the nominal antenna
 /// position (INS + lever arm + estimated GPS error), NED (m).
-pub fn position(residual_ned: &Vector3<f64>, lever_ned: &Vector3<f64>, sigma_white_ned: &Vector3<f64>) -> Vec<ScalarObs> {
+pub fn position(
+    residual_ned: &Vector3<f64>,
+    lever_ned: &Vector3<f64>,
+    sigma_white_ned: &Vector3<f64>,
+) -> Vec<ScalarObs> {
     rows(
         &[(POS.start, Matrix3::identity()), (ATT.start, -lever_ned.cross_matrix()), (GM.start, Matrix3::identity())],
         (*residual_ned).into(),

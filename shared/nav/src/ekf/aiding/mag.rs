@@ -11,7 +11,14 @@ use strapnav_earth::geodesy::wrap_pi;
 
 /// `m_cal`: calibrated measured flux minus the nominal hard-iron estimate (body, µT);
 /// `b_ned`: Earth field (µT); `declination` (rad). None when the horizontal field is too weak.
-pub fn heading_obs(q_bn: &UnitQuaternion<f64>, m_cal: &Vector3<f64>, b_ned: &Vector3<f64>, declination: f64, sigma_rad: f64, with_hard_iron: bool) -> Option<ScalarObs> {
+pub fn heading_obs(
+    q_bn: &UnitQuaternion<f64>,
+    m_cal: &Vector3<f64>,
+    b_ned: &Vector3<f64>,
+    declination: f64,
+    sigma_rad: f64,
+    with_hard_iron: bool,
+) -> Option<ScalarObs> {
     let (roll, pitch, yaw) = q_bn.euler_angles();
     // no heading near the magnetic poles, nor from a reading far from the Earth's field
     let (b, m) = (b_ned.norm(), m_cal.norm());
