@@ -169,7 +169,10 @@ pub struct BaroConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct MagConfig {
     pub enabled: bool,
-    /// Heading 1-σ of one sample (deg): TCM2-50 1.0° level, 1.5° tilted, plus installation.
+    /// Heading 1-σ of one fused sample (deg). The TCM2-50 gives 1.0° level, 1.5° tilted, but
+    /// its error after calibration (soft iron, the car's own field) is a slowly varying 1–2°,
+    /// not white noise: fused at 1 Hz as if white, it needs σ ≈ 1.5° × √(10 s correlation)
+    /// ≈ 4–5° to carry no more information than it has.
     pub heading_sigma_deg: f64,
     /// Declination (deg, east positive); `None`: World Magnetic Model at the dataset's place and date.
     pub declination_deg: Option<f64>,
@@ -370,14 +373,14 @@ impl Default for MagConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            heading_sigma_deg: 2.0,
+            heading_sigma_deg: 4.0,
             declination_deg: None,
             hard_iron_ut: [0.0; 3],
             soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             estimate_hard_iron: true,
             hard_iron_sigma_ut: 2.0,
             gate_sigma: 4.0,
-            max_rate_hz: 10.0,
+            max_rate_hz: 1.0,
         }
     }
 }
