@@ -22,6 +22,9 @@ pub struct Thresholds {
     pub shift_max: f64,
     /// Samples the readings must stay quiet, slow and unshifted before a stop is declared.
     pub settle: usize,
+    /// Per-sample gain with which the stop's reference follows the mean (1/samples of its
+    /// time constant).
+    pub reference_gain: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -74,9 +77,12 @@ impl StationaryDetector {
             return false;
         }
         if let Some(r) = self.reference {
-            // stopped: moving again as soon as the mean shifts
+            // stopped: moving again as soon as the mean shifts; the reference follows the
+            // sensor's slow bias drift (minutes), not a pull-away (a second)
             self.stationary = (ma - r).norm() <= self.th.shift_max;
-            if !self.stationary {
+            if self.stationary {
+                self.reference = Some(r + (ma - r) * self.th.reference_gain);
+            } else {
                 self.reference = None;
                 self.candidate = None;
             }
@@ -109,6 +115,7 @@ mod tests {
             gyro_std_max: 1f64.to_radians(),
             shift_max: 0.05,
             settle: 100,
+            reference_gain: 1e-3,
         })
     }
 
@@ -141,6 +148,17 @@ mod tests {
             let t = k as f64 * 0.01;
             let a = Vector3::new(0.2 * t, 0.0, -9.81);
             assert!(!d.push(&a, &Vector3::zeros(), true), "still moving at {t} s");
+        }
+    }
+
+    #[test]
+    fn a_drifting_accelerometer_bias_does_not_end_a_long_stop() {
+        let mut d = detector();
+        // 0.03 m/s² of bias drift over ten minutes
+        for k in 0..60_000 {
+            let a = Vector3::new(0.0, 0.0, -9.81 + 0.03 * k as f64 / 60_000.0);
+            let still = d.push(&a, &Vector3::zeros(), true);
+            assert!(still || k < 200, "stop ended at sample {k}");
         }
     }
 

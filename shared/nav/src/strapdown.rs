@@ -127,6 +127,8 @@ impl Strapdown {
                 gyro_std_max: cfg.align.gyro_std_max_deg_s.to_radians(),
                 shift_max: cfg.align.accel_shift_max_m_s2,
                 settle: ((cfg.align.settle_s * c.rate_hz).round() as usize).max(1),
+                // the reference follows drifts slower than ~10 s
+                reference_gain: 1.0 / (10.0 * c.rate_hz),
             }),
             stationary: false,
             last_gps: None,
