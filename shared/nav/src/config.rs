@@ -254,8 +254,6 @@ pub struct PaperConfig {
     /// Magnetometer/accelerometer PI attitude aiding (sec. 4.1), per body axis.
     pub kp: [f64; 3],
     pub ki: [f64; 3],
-    /// Use the accelerometer's gravity direction only when |‖f‖ − g| is below this (m/s²).
-    pub accel_gate_m_s2: f64,
     /// Gyro output damping (eq. 7), off unless measured to help; Kg1 is not printed.
     pub gyro_damping: bool,
     pub kg: [f64; 3],
@@ -433,7 +431,6 @@ impl Default for PaperConfig {
             k_att: 0.1,
             kp: [5.0, 5.0, 15.0],
             ki: [1.0, 1.0, 2.0],
-            accel_gate_m_s2: 0.5,
             gyro_damping: false,
             kg: [0.0, 0.0124, 0.124],
             outage_gain_stationary: 2.0,

@@ -41,26 +41,29 @@ pub fn heading(m: &Vector3<f64>, roll: f64, pitch: f64) -> f64 {
 
 /// The paper's PI aiding: e = a × v + m × w between measured and estimated directions of
 /// gravity and of the magnetic flux, integral e_int += e·dt, corrected rate ω' = ω + Kp∘e + Ki∘e_int.
+/// As in Madgwick's filter the flux reference is built from the measurement itself,
+/// h = q m q*, b = [√(h_x² + h_y²), 0, h_z] (turned by the declination for true north), so the
+/// magnetometer corrects the heading and not the tilt. Our reading of when gravity can be the
+/// reference: only while the vehicle is stationary (a car's accelerations would otherwise
+/// tilt the estimate by atan(a/g)).
 #[derive(Debug, Clone)]
 pub struct PiAiding {
     kp: Vector3<f64>,
     ki: Vector3<f64>,
-    accel_gate: f64,
-    /// Reference flux direction in NED (unit), including the declination.
-    flux_ref_ned: Option<Vector3<f64>>,
+    declination: f64,
     e_int: Vector3<f64>,
     /// Latest calibrated flux (body, unit), consumed by the next step.
     mag: Option<Vector3<f64>>,
 }
 
 impl PiAiding {
-    pub fn new(kp: [f64; 3], ki: [f64; 3], accel_gate: f64) -> Self {
-        Self { kp: kp.into(), ki: ki.into(), accel_gate, flux_ref_ned: None, e_int: Vector3::zeros(), mag: None }
+    pub fn new(kp: [f64; 3], ki: [f64; 3]) -> Self {
+        Self { kp: kp.into(), ki: ki.into(), declination: 0.0, e_int: Vector3::zeros(), mag: None }
     }
 
-    /// Set the Earth field direction (NED): from the World Magnetic Model.
-    pub fn set_reference(&mut self, b_ned: &Vector3<f64>) {
-        self.flux_ref_ned = (b_ned.norm() > 0.0).then(|| b_ned.normalize());
+    /// Declination (rad, east positive): the flux reference points to magnetic north.
+    pub fn set_declination(&mut self, d: f64) {
+        self.declination = d;
     }
 
     pub fn on_mag(&mut self, m_cal: &Vector3<f64>) {
@@ -69,16 +72,26 @@ impl PiAiding {
         }
     }
 
-    /// The rate correction (rad/s, body) for one interval with mean specific force `f` (m/s²).
-    pub fn correction(&mut self, q_bn: &UnitQuaternion<f64>, f: &Vector3<f64>, g: f64, dt: f64) -> Vector3<f64> {
+    /// The rate correction (rad/s, body) for one interval with mean specific force `f` (m/s²);
+    /// `stationary`: gravity may serve as the reference.
+    pub fn correction(
+        &mut self,
+        q_bn: &UnitQuaternion<f64>,
+        f: &Vector3<f64>,
+        stationary: bool,
+        dt: f64,
+    ) -> Vector3<f64> {
         let q_nb = q_bn.inverse();
         let mut e = Vector3::zeros();
-        if (f.norm() - g).abs() < self.accel_gate && f.norm() > 0.0 {
+        if stationary && f.norm() > 0.0 {
             // measured "up" (specific force at rest) against the estimate's up
             let v = q_nb * Vector3::new(0.0, 0.0, -1.0);
             e += f.normalize().cross(&v);
         }
-        if let (Some(m), Some(b)) = (self.mag.take(), self.flux_ref_ned) {
+        if let Some(m) = self.mag.take() {
+            let h = q_bn * m;
+            let bh = (h.x * h.x + h.y * h.y).sqrt();
+            let b = Vector3::new(bh * self.declination.cos(), bh * self.declination.sin(), h.z);
             let w = q_nb * b;
             e += m.cross(&w);
         }
@@ -115,17 +128,15 @@ mod tests {
         let b = Vector3::new(22.0, 0.0, 42.0);
         let truth = from_euler(0.0, 0.0, 0.3);
         let mut est = from_euler(0.0, 0.0, 0.3 + 10f64.to_radians());
-        let mut pi = PiAiding::new([0.5, 0.5, 0.5], [0.0; 3], 0.5);
-        pi.set_reference(&b);
+        let mut pi = PiAiding::new([0.5, 0.5, 0.5], [0.0; 3]);
         let f = truth.inverse() * Vector3::new(0.0, 0.0, -9.81);
-        // the error term is ∝ the horizontal share of the field squared (0.22 here): τ ≈ 9 s
-        for _ in 0..6000 {
+        // the heading error term is ∝ the horizontal share of the field squared: slow at Kp = 0.5
+        for _ in 0..20_000 {
             pi.on_mag(&(truth.inverse() * b));
-            let w = pi.correction(&est, &f, 9.81, 0.01);
+            let w = pi.correction(&est, &f, true, 0.01);
             est = est * rotation(&(w * 0.01));
         }
         let (_, _, yaw) = euler(&est);
-        // from 10° off to within 0.5° (the gravity and flux terms settle together)
-        assert!((yaw - 0.3).abs() < 0.5f64.to_radians(), "{}", yaw.to_degrees());
+        assert!((yaw - 0.3).abs() < 1e-3, "{}", yaw.to_degrees());
     }
 }

@@ -85,8 +85,7 @@ impl Mechanization {
 
         // attitude: Bortz rotation vector with the two-sample coning correction, then the
         // rotation of the navigation frame (and any damping tilt)
-        let phi = dth + prev.dtheta.cross(&dth) / 12.0;
-        let q_new = rotation(&(-(zeta) + forcing.tilt_rate_ned * dt)) * s.q_bn * rotation(&phi);
+        let q_new = attitude_step(&s.q_bn, &prev.dtheta, &dth, &(zeta - forcing.tilt_rate_ned * dt));
 
         // position: trapezoidal in velocity
         let v_avg = 0.5 * (s.vel_ned + v_new);
@@ -105,6 +104,19 @@ impl Mechanization {
         };
         self.prev = Some(*inc);
     }
+}
+
+/// Attitude update over one interval: the body rotation from the Bortz rotation vector with the
+/// two-sample coning correction φ = Δθ_k + (1/12) Δθ_{k−1} × Δθ_k, and the rotation `zeta` (rad,
+/// NED) of the navigation frame over the interval: q_k = q(−ζ) ⊗ q_{k−1} ⊗ q(φ).
+pub fn attitude_step(
+    q_bn: &UnitQuaternion<f64>,
+    prev_dtheta: &Vector3<f64>,
+    dtheta: &Vector3<f64>,
+    zeta: &Vector3<f64>,
+) -> UnitQuaternion<f64> {
+    let phi = dtheta + prev_dtheta.cross(dtheta) / 12.0;
+    rotation(&(-zeta)) * q_bn * rotation(&phi)
 }
 
 fn wrap_lon(lon: f64) -> f64 {

@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 use std::collections::VecDeque;
 use strapnav_earth::atmosphere::altitude_from_pressure;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
-use strapnav_earth::{Geodetic, normal_gravity, offset_geodetic, radii};
+use strapnav_earth::{Geodetic, offset_geodetic, radii};
 
 /// What the strapdown counted.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -141,8 +141,7 @@ impl Strapdown {
             applied_through: 0,
             last_output: None,
             seq: 0,
-            pi: (paper && cfg.mag.enabled)
-                .then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki, cfg.paper.accel_gate_m_s2)),
+            pi: (paper && cfg.mag.enabled).then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki)),
             gyro_damping: (paper && cfg.paper.gyro_damping).then(|| GyroDamping::new(cfg.paper.kg)),
             last_f_b: Vector3::zeros(),
             last_w_b: Vector3::zeros(),
@@ -260,17 +259,17 @@ impl Strapdown {
         if self.field.is_none() {
             match magnetic_field(&pos0, self.date) {
                 Ok(f) => {
-                    if let Some(pi) = &mut self.pi {
-                        // the reference flux in NED includes the declination
-                        pi.set_reference(&f.b_ned_ut);
-                    }
                     self.field = Some(f);
                 }
                 Err(e) => self.stats.magnetic_model_error = Some(e.to_string()),
             }
         }
         let heading0 = self.cfg.align.heading_without_mag_deg.to_radians();
-        let Some(a) = self.coarse.solve(self.declination(), &self.mag_cal, heading0) else { return };
+        let declination = self.declination();
+        if let Some(pi) = &mut self.pi {
+            pi.set_declination(declination);
+        }
+        let Some(a) = self.coarse.solve(declination, &self.mag_cal, heading0) else { return };
         // the GPS antenna is at the lever arm: move to the IMU
         let lever = a.q_bn * Vector3::from(self.cfg.gps.lever_arm_m);
         let pos = offset_geodetic(&a.pos, &(-lever));
@@ -360,8 +359,7 @@ impl Strapdown {
             let forcing = self.forcing(t_ns, &f_b, &w_b, dt);
             let mut w_int = w_b;
             if let (Some(pi), Some(m)) = (&mut self.pi, &self.mech) {
-                let g = normal_gravity(m.state.pos.lat_rad, m.state.pos.h_m);
-                w_int += pi.correction(&m.state.q_bn, &f_b, g, dt);
+                w_int += pi.correction(&m.state.q_bn, &f_b, self.stationary, dt);
             }
             if let Some(m) = &mut self.mech {
                 m.step(&Increment { dtheta: w_int * dt, dv: f_b * dt, dt }, &forcing);

@@ -538,16 +538,20 @@ impl Ekf {
         let (u, offset) = match self.cfg.filter {
             FilterKind::Eskf => (remaining, InsCorrection::default()),
             FilterKind::Paper => {
+                // our reading of eqs. 17–21: position, heading and the sensor errors are
+                // corrected in full (eqs. 20, 21); velocity and the tilt through the control
+                // signals u = k·δx̂ (k_NKF, k_EKF, k_DKF; roll/pitch k_att), the rest of them only
+                // in the published solution
                 let p = &self.cfg.paper;
                 let g = if self.gps_present(t_ns) { 1.0 } else { self.outage_gain() };
                 let k = Vector3::new(p.k_nkf, p.k_ekf, p.k_dkf) * g;
+                let k_att = (p.k_att * g).min(1.0);
                 let u = InsCorrection {
                     d_vel_ned: remaining.d_vel_ned.component_mul(&k),
-                    d_att: Vector3::new(remaining.d_att.x * p.k_att * g, remaining.d_att.y * p.k_att * g, 0.0),
-                    ..Default::default()
+                    d_att: Vector3::new(remaining.d_att.x * k_att, remaining.d_att.y * k_att, remaining.d_att.z),
+                    ..remaining
                 };
                 let rest = InsCorrection {
-                    d_pos_ned: remaining.d_pos_ned,
                     d_vel_ned: remaining.d_vel_ned - u.d_vel_ned,
                     d_att: remaining.d_att - u.d_att,
                     ..Default::default()
