@@ -84,9 +84,12 @@ pub struct ImuConfig {
     /// Velocity random walk (m/s/√s) and bias random walk (m/s²/√s), per axis.
     pub accel_white_m_s_sqrt_s: [f64; 3],
     pub accel_bias_walk_m_s2_sqrt_s: [f64; 3],
-    /// Initial 1-σ of the residual biases after alignment's estimate (rad/s, m/s²).
+    /// Initial 1-σ of the gyro bias after the coarse alignment's estimate (rad/s).
     pub gyro_bias_sigma_rad_s: f64,
-    pub accel_bias_sigma_m_s2: f64,
+    /// Initial 1-σ of the accelerometer biases (m/s²), per axis: of the size of Table 1's.
+    /// A parked vehicle cannot tell a horizontal bias from a tilt; these priors decide how the
+    /// filter splits the two.
+    pub accel_bias_sigma_m_s2: [f64; 3],
     /// Initial 1-σ of the gyro scale-factor errors (fraction).
     pub gyro_scale_sigma: [f64; 3],
 }
@@ -316,7 +319,7 @@ impl Default for ImuConfig {
             accel_white_m_s_sqrt_s: [6.14e-4, 7.34e-4, 2.18e-3],
             accel_bias_walk_m_s2_sqrt_s: [6.48e-4, 5.73e-4, 1.94e-3],
             gyro_bias_sigma_rad_s: 0.01,
-            accel_bias_sigma_m_s2: 0.1,
+            accel_bias_sigma_m_s2: [0.01, 0.01, 0.1],
             gyro_scale_sigma: [0.08, 0.02, 0.03],
         }
     }

@@ -202,7 +202,7 @@ impl Ekf {
         set(&mut d, VEL, [c.ekf.initial_velocity_sigma_m_s; 3]);
         set(&mut d, ATT, [tilt, tilt, head]);
         set(&mut d, BG, [c.imu.gyro_bias_sigma_rad_s; 3]);
-        set(&mut d, BA, [c.imu.accel_bias_sigma_m_s2; 3]);
+        set(&mut d, BA, c.imu.accel_bias_sigma_m_s2);
         if c.ekf.estimate_gyro_scale {
             set(&mut d, SG, c.imu.gyro_scale_sigma);
         }

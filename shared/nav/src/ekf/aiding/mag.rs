@@ -1,7 +1,7 @@
 //! Magnetic heading with residual hard-iron states. The predicted heading is computed the way
 //! the measured one is (tilt compensation with the nominal attitude), from the World Magnetic
-//! Model's field; its Jacobian with respect to the attitude error and the hard iron is taken
-//! numerically, which keeps the tilt-compensation coupling (heading error ∝ tan(dip) × tilt).
+//! Model's field; its Jacobian with respect to the heading error and the hard iron is taken
+//! numerically.
 
 use crate::ekf::state::{ATT, MAG};
 use crate::ekf::update::ScalarObs;
@@ -35,12 +35,13 @@ pub fn heading_obs(
     let zero = Vector3::zeros();
     let base = predict(&zero, &zero);
     let eps = 1e-6;
-    let mut h = Vec::with_capacity(6);
-    for k in 0..3 {
-        let mut d = zero;
-        d[k] = eps;
-        h.push((ATT.at(k), wrap_pi(predict(&d, &zero) - base) / eps));
-    }
+    // only the heading (ψ_D) is informed: the tilt-compensation coupling (tan(dip) × tilt) is
+    // real, but a magnetometer's slowly varying errors must not lever the tilt that gravity
+    // fixes far better
+    let mut h = Vec::with_capacity(4);
+    let mut d = zero;
+    d[2] = eps;
+    h.push((ATT.at(2), wrap_pi(predict(&d, &zero) - base) / eps));
     if with_hard_iron {
         for k in 0..3 {
             let mut d = zero;

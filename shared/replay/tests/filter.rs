@@ -1,0 +1,260 @@
+//! The navigation core end to end in one process, on simulated drives: alignment, consistency,
+//! outages, outliers, bad samples, determinism.
+
+mod common;
+
+use common::*;
+use strapnav_earth::magnetic::magnetic_field;
+use strapnav_earth::{Geodetic, geodesy::wrap_pi};
+use strapnav_nav::mag_aiding::heading;
+use strapnav_nav::messages::Mode;
+use strapnav_nav::pipeline::Input;
+use strapnav_nav::{ImuSample, NavConfig};
+use strapnav_sim::Scenario;
+
+/// The paper's car, parked for `secs`.
+fn parked(secs: f64) -> Scenario {
+    let mut s = Scenario::paper();
+    s.vehicle.segments.clear();
+    s.vehicle.alignment_s = secs;
+    s.vehicle.end_s = secs;
+    s.checkpoints.clear();
+    s.gps.outages.clear();
+    s
+}
+
+/// The paper's drive cut to `end` seconds.
+fn drive_until(end: f64) -> Scenario {
+    let mut s = Scenario::paper();
+    let mut t = s.vehicle.alignment_s;
+    s.vehicle.segments.retain(|seg| {
+        t += seg.duration_s;
+        t <= end
+    });
+    s.vehicle.end_s = end;
+    s.checkpoints.retain(|c| c.t <= end);
+    s.gps.outages.retain(|w| w[1] <= end);
+    s
+}
+
+#[test]
+fn alignment_levels_to_five_hundredths_of_a_degree_finds_north_and_calibrates_the_gyros() {
+    // constant biases (no random walk): "the drift" has one true value, and a parked vehicle
+    // cannot see a horizontal accelerometer bias wander (it reads as tilt: 0.06° in 5 min here)
+    let mut s = parked(400.0);
+    s.imu.gyro_random_walk_deg_s_sqrt_s = [0.0; 3];
+    s.imu.accel_random_walk_m_s2_sqrt_s = [0.0; 3];
+    let run = simulate(&s, 21);
+    let cfg = NavConfig::default();
+    let mut p = strapnav_nav::Pipeline::new(&cfg, s.scenario.date).unwrap();
+    let mut at_end = None;
+    for i in &run.inputs {
+        p.push(i);
+        if let (Input::Imu(imu), Some(st)) = (i, p.last_state()) {
+            if imu.t_ns == 359_000_000_000 {
+                at_end = Some(*st);
+            }
+        }
+    }
+    let st = at_end.expect("state at 359 s");
+    let tr = truth_at(&run, st.t_ns);
+    let (r, pch, y) = st.q_bn.euler_angles();
+    let roll_err = (r - tr.roll_deg.to_radians()).to_degrees();
+    let pitch_err = (pch - tr.pitch_deg.to_radians()).to_degrees();
+    let yaw_err = wrap_pi(y - tr.yaw_deg.to_radians()).to_degrees();
+    // the magnetometer's own heading error here (its uncalibrated hard and soft iron)
+    let pos = Geodetic::from_degrees(tr.lat_deg, tr.lon_deg, tr.h_m);
+    let field = magnetic_field(&pos, s.scenario.date).unwrap();
+    let q_true = strapnav_nav::attitude::from_euler(
+        tr.roll_deg.to_radians(),
+        tr.pitch_deg.to_radians(),
+        tr.yaw_deg.to_radians(),
+    );
+    let b_body = q_true.inverse() * field.b_ned_ut;
+    let soft = nalgebra::Matrix3::from_fn(|i, j| s.mag.soft_iron[i][j]);
+    let m = soft * b_body + nalgebra::Vector3::from(s.mag.hard_iron_ut);
+    let mag_err = wrap_pi(
+        heading(&m, tr.roll_deg.to_radians(), tr.pitch_deg.to_radians()) + field.declination_rad
+            - tr.yaw_deg.to_radians(),
+    )
+    .to_degrees();
+    println!("roll {roll_err:.4}° pitch {pitch_err:.4}° yaw {yaw_err:.3}° (magnetometer error {mag_err:.3}°)");
+    assert!(roll_err.abs() < 0.05 && pitch_err.abs() < 0.05, "levelled: {roll_err} {pitch_err}");
+    assert!(yaw_err.abs() <= mag_err.abs() + 0.5, "yaw within the magnetometer's error: {yaw_err} vs {mag_err}");
+    for k in 0..3 {
+        let truth = s.imu.gyro_bias_rad_s[k];
+        let est = st.gyro_bias[k];
+        println!("gyro {k}: drift {est:.4e} rad/s, true {truth:.4e}");
+        assert!((est / truth - 1.0).abs() < 0.10, "gyro {k} drift {est} vs {truth}");
+    }
+    assert_eq!(p.stats().mode_changes.iter().filter(|c| c.mode == Mode::Nav).count(), 1, "aligned once");
+}
+
+#[test]
+fn with_the_magnetometer_calibrated_alignment_yaw_is_within_its_one_degree_accuracy() {
+    let s = parked(380.0);
+    let run = simulate(&s, 22);
+    // Gebre-Egziabher calibration inverts the simulated iron: m_cal = S⁻¹ (m − h)
+    let soft = nalgebra::Matrix3::from_fn(|i, j| s.mag.soft_iron[i][j]).try_inverse().unwrap();
+    let mut cfg = NavConfig::default();
+    cfg.mag.hard_iron_ut = s.mag.hard_iron_ut;
+    cfg.mag.soft_iron = std::array::from_fn(|i| std::array::from_fn(|j| soft[(i, j)]));
+    let (sol, _) = solve(&run, &cfg);
+    let last = sol.iter().rev().find(|x| x.t_ns <= 359_000_000_000).unwrap();
+    let (_, _, att) = errors(&run, last);
+    println!("calibrated alignment yaw error {:.3}°", att[2].to_degrees());
+    // TCM2-50: 1.0° RMS when level
+    assert!(att[2].to_degrees().abs() < 1.0, "{}", att[2].to_degrees());
+}
+
+#[test]
+fn the_filter_is_consistent_over_seeds() {
+    // NEES of the position per axis (1 dof): mean 1 for a consistent filter
+    let s = drive_until(560.0);
+    let mut nees = [0.0f64; 3];
+    let mut n = 0.0;
+    let mut inside = [0.0f64; 3];
+    for seed in 31..37 {
+        let run = simulate(&s, seed);
+        let (sol, _) = solve(&run, &NavConfig::default());
+        for x in sol.iter().filter(|x| x.mode == Mode::Nav || x.mode == Mode::Outage).step_by(10) {
+            let (p, _, _) = errors(&run, x);
+            let sd = x.std_pos_ned.unwrap();
+            for k in 0..3 {
+                nees[k] += (p[k] / sd[k]).powi(2);
+                inside[k] += f64::from(u8::from(p[k].abs() <= 2.0 * sd[k]));
+            }
+            n += 1.0;
+        }
+    }
+    let nees = nees.map(|v| v / n);
+    let inside = inside.map(|v| 100.0 * v / n);
+    println!(
+        "position NEES per axis N/E/D {:.2} {:.2} {:.2}; inside 2σ {:.1} {:.1} {:.1} %",
+        nees[0], nees[1], nees[2], inside[0], inside[1], inside[2]
+    );
+    for k in 0..3 {
+        assert!(nees[k] > 0.15 && nees[k] < 2.5, "axis {k}: NEES {}", nees[k]);
+        assert!(inside[k] > 85.0, "axis {k}: {}% inside 2σ", inside[k]);
+    }
+}
+
+#[test]
+fn an_outage_switches_to_prediction_and_the_covariance_grows() {
+    let mut s = drive_until(560.0);
+    s.gps.outages = vec![[500.0, 530.0]];
+    let run = simulate(&s, 41);
+    let (sol, stats) = solve(&run, &NavConfig::default());
+    let changes = &stats.mode_changes;
+    let outage = changes.iter().find(|c| c.mode == Mode::Outage).expect("an outage");
+    // last fix at 499 s: declared 1.5 s later in event time
+    assert_eq!(outage.t_ns, 500_500_000_000, "{changes:?}");
+    let back = changes.iter().find(|c| c.mode == Mode::Nav && c.t_ns > outage.t_ns).expect("back to NAV");
+    assert_eq!(back.t_ns, 530_000_000_000, "at the first good fix");
+    // inside the outage the position 1-σ only grows
+    let sd: Vec<f64> = sol
+        .iter()
+        .filter(|x| x.t_ns > 500_600_000_000 && x.t_ns < 529_900_000_000)
+        .step_by(50)
+        .map(|x| x.std_pos_ned.unwrap().xy().norm())
+        .collect();
+    // (velocity constraints may trim it for a moment: position and velocity errors correlate)
+    let quarter = sd.len() / 4;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(mean(&sd[sd.len() - quarter..]) > 2.0 * mean(&sd[..quarter]), "{sd:?}");
+    assert!(sd.windows(2).filter(|w| w[1] < w[0]).count() < sd.len() / 5, "{sd:?}");
+    assert!(
+        sol.iter().filter(|x| x.t_ns > 500_600_000_000 && x.t_ns < 530_000_000_000).all(|x| x.mode == Mode::Outage)
+    );
+}
+
+#[test]
+fn a_100_m_gps_jump_is_rejected() {
+    let s = drive_until(560.0);
+    let mut run = simulate(&s, 51);
+    for i in &mut run.inputs {
+        if let Input::Gps(f) = i {
+            if f.t_ns == 500_000_000_000 {
+                f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
+            }
+        }
+    }
+    let (sol, stats) = solve(&run, &NavConfig::default());
+    assert_eq!(stats.ekf.gps_rejected, 1, "{:?}", stats.ekf);
+    assert_eq!(stats.ekf.gps_resets, 0);
+    let worst = sol
+        .iter()
+        .filter(|x| x.t_ns > 495_000_000_000 && x.t_ns < 510_000_000_000)
+        .map(|x| {
+            let (p, _, _) = errors(&run, x);
+            p[0].hypot(p[1])
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 6.0, "the jump did not pull the solution: {worst} m");
+}
+
+#[test]
+fn bad_samples_are_refused_without_corrupting_state() {
+    let s = drive_until(400.0);
+    let run = simulate(&s, 61);
+    let cfg = NavConfig::default();
+    let (clean, _) = solve(&run, &cfg);
+    // the same stream with garbage spliced in
+    let mut dirty = Vec::new();
+    let mut injected = [0u64; 4];
+    for (k, i) in run.inputs.iter().enumerate() {
+        dirty.push(*i);
+        if k % 5000 == 100 {
+            if let Input::Imu(s) = i {
+                dirty.push(Input::Imu(ImuSample { gyro_rad_s: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0), ..*s }));
+                dirty.push(Input::Imu(ImuSample { t_ns: s.t_ns - 5_000_000, ..*s }));
+                dirty.push(Input::Imu(*s));
+                injected[0] += 3;
+            }
+        }
+        if let Input::Gps(f) = i {
+            if f.t_ns % 50_000_000_000 == 0 && f.valid {
+                let mut bad = *f;
+                bad.t_ns += 1;
+                bad.pos.lat_rad = f64::NAN;
+                dirty.push(Input::Gps(bad));
+                injected[1] += 1;
+            }
+        }
+    }
+    let (out, stats) = solve_inputs(&dirty, &cfg, s.scenario.date);
+    assert_eq!(stats.refused, injected, "every bad sample counted: {:?}", stats.refusals.first());
+    assert_eq!(out.len(), clean.len());
+    assert!(out.iter().zip(&clean).all(|(a, b)| a == b), "the solution is untouched");
+}
+
+#[test]
+fn the_same_inputs_give_the_same_solution_bit_for_bit() {
+    let run = simulate(&drive_until(420.0), 71);
+    let cfg = NavConfig::default();
+    let (a, _) = solve(&run, &cfg);
+    let (b, _) = solve(&run, &cfg);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn it_navigates_without_barometer_and_magnetometer() {
+    let s = drive_until(560.0);
+    let run = simulate(&s, 81);
+    let inputs: Vec<Input> =
+        run.inputs.iter().copied().filter(|i| matches!(i, Input::Imu(_) | Input::Gps(_))).collect();
+    let (sol, stats) = solve_inputs(&inputs, &NavConfig::default(), s.scenario.date);
+    assert!(stats.mode_changes.iter().any(|c| c.mode == Mode::Nav), "{:?}", stats.mode_changes);
+    let nav: Vec<_> = sol.iter().filter(|x| x.mode == Mode::Nav && x.t_ns > 420_000_000_000).collect();
+    let rms = (nav
+        .iter()
+        .map(|x| {
+            let (p, _, _) = errors(&run, x);
+            p[0] * p[0] + p[1] * p[1]
+        })
+        .sum::<f64>()
+        / nav.len() as f64)
+        .sqrt();
+    println!("horizontal RMS without baro and mag: {rms:.2} m");
+    assert!(rms < 6.0, "{rms}");
+}
