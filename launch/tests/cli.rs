@@ -61,7 +61,8 @@ fn sim_then_eval_of_the_truth_reports_zero_error_json_and_plots() {
     }
     // the outage is a gap in gps.csv
     let gps = std::fs::read_to_string(ds.join("gps.csv")).unwrap();
-    assert!(gps.lines().any(|l| l.starts_with("39,")) && !gps.lines().any(|l| l.starts_with("42,")));
+    let times: Vec<f64> = gps.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert!(times.contains(&39.0) && !times.contains(&42.0), "{times:?}");
 
     let sol = dir.join("solution.csv");
     truth_as_solution(&ds, &sol);

@@ -1,7 +1,6 @@
 //! CSV writer for the contract's files: header first, floats in shortest round-trip form.
 
 use crate::reader::{CsvError, Record};
-use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::marker::PhantomData;
@@ -57,12 +56,10 @@ impl<R: Record, W: Write> CsvWriter<R, W> {
     }
 }
 
-/// Append `x` in the shortest form that reads back to the same bits (`,` first unless `first`).
+/// Append `x` in the shortest form that reads back to the same bits (Ryū).
 pub fn push_f64(out: &mut String, x: f64) {
-    let a = x.abs();
-    // `{}` is shortest round-trip but never uses an exponent; switch for very small/large values
-    let _ =
-        if x == 0.0 || (1e-5..1e16).contains(&a) || !x.is_finite() { write!(out, "{x}") } else { write!(out, "{x:e}") };
+    let mut buf = ryu::Buffer::new();
+    out.push_str(buf.format(x));
 }
 
 /// Append `,` then `x`.

@@ -7,6 +7,11 @@
 //! fractions for the `paper` filter. A correction made at t is applied by the strapdown at its
 //! first epoch ≥ t + D and taken out of the estimate at that same epoch here, so the estimate
 //! always describes the states the strapdown actually publishes.
+//!
+//! The covariance is predicted on a fixed event-time schedule (`ekf.predict_interval_s`, the
+//! IMU's quantities averaged over it); a measurement in between is fused against the latest
+//! prediction, at most one interval old — for a car's dynamics the gain hardly notices, and the
+//! filter's cost no longer grows with the number of sensors.
 
 pub mod aiding;
 pub mod model;
@@ -339,9 +344,8 @@ impl Ekf {
         self.acc.sum_f_ned += s.q_bn * s.f_b;
         self.acc.sum_w_b += s.w_b;
         self.ins = Some(*s);
-        let due = self.pending.front().is_some_and(|(at, _, _)| *at <= s.t_ns);
         let periodic = s.t_ns >= self.next_predict_ns;
-        if due || periodic {
+        if periodic {
             self.predict_to(s.t_ns);
         }
         while let Some(&(at, seq, c)) = self.pending.front() {
@@ -402,7 +406,6 @@ impl Ekf {
         }
         self.last_gps_ns = Some(fix.t_ns);
         let Some(s) = self.ins.filter(|_| self.active) else { return Ok(()) };
-        self.predict_to(s.t_ns);
         let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(0.05);
         let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(0.01);
         let frac = g.correlated_fraction;
@@ -473,7 +476,6 @@ impl Ekf {
         if !self.cfg.baro.enabled {
             return Ok(());
         }
-        self.predict_to(s.t_ns);
         let dt = crate::time::dt_s(s.t_ns, b.t_ns);
         let h_ins = s.pos.h_m - s.vel_ned.z * dt;
         let residual = altitude_from_pressure(b.pressure_pa) - (h_ins + bias);
@@ -497,7 +499,6 @@ impl Ekf {
             return Ok(());
         }
         self.last_mag_ns = Some(m.t_ns);
-        self.predict_to(s.t_ns);
         let m_cal = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
         let estimate_hi = mc.estimate_hard_iron;
         let Some(obs) = aiding::mag::heading_obs(

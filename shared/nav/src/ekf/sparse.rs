@@ -64,22 +64,48 @@ impl Sparse {
         y
     }
 
-    /// (I + A) P (I + A)ᵀ for A = self.
+    /// (I + A) P (I + A)ᵀ for A = self and a symmetric P, by column operations only (nalgebra
+    /// stores columns contiguously).
     pub fn congruence_plus_identity(&self, p: &Cov) -> Cov {
-        // B = (I + A) P: row r of B += v · row c of P
-        let mut b = *p;
-        for &(r, c, v) in &self.entries {
-            for j in 0..N {
-                b[(r, j)] += v * p[(c, j)];
-            }
-        }
-        // C = B (I + A)ᵀ: column r of C += v · column c of B
+        // Bᵀ = ((I + A) P)ᵀ = P + P Aᵀ: column r of Bᵀ += v · column c of P
+        let mut bt = *p;
+        add_columns(bt.as_mut_slice(), p.as_slice(), &self.entries);
+        // out = B (I + A)ᵀ = B + B Aᵀ: column r of out += v · column c of B
+        let b = bt.transpose();
         let mut out = b;
-        for &(r, c, v) in &self.entries {
-            for i in 0..N {
-                out[(i, r)] += v * b[(i, c)];
-            }
-        }
+        add_columns(out.as_mut_slice(), b.as_slice(), &self.entries);
         out
+    }
+}
+
+/// For each (r, c, v): column r of `dst` += v · column c of `src` (column-major N×N).
+fn add_columns(dst: &mut [f64], src: &[f64], entries: &[(usize, usize, f64)]) {
+    for &(r, c, v) in entries {
+        let from = &src[c * N..(c + 1) * N];
+        let to = &mut dst[r * N..(r + 1) * N];
+        for (t, f) in to.iter_mut().zip(from) {
+            *t += v * f;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sparse_congruence_equals_the_dense_product() {
+        let mut a = Sparse::default();
+        a.push(0, 3, 0.5);
+        a.push(3, 6, -1.2);
+        a.push(7, 7, 0.01);
+        a.push(24, 1, 2.0);
+        let mut p = Cov::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1);
+        p = p * p.transpose() + Cov::identity();
+        let phi = Cov::identity() + a.to_dense();
+        let dense = phi * p * phi.transpose();
+        assert!((a.congruence_plus_identity(&p) - dense).amax() < 1e-12);
+        let x = StateVec::from_fn(|i, _| i as f64);
+        assert!((a.apply_plus_identity(&x) - phi * x).amax() < 1e-12);
     }
 }

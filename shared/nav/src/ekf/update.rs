@@ -69,14 +69,18 @@ pub fn scalar_update(x: &mut StateVec, p: &mut Cov, obs: &ScalarObs, gate_sigma:
     }
     let k = ph / s;
     *x += k * nu;
-    // Joseph form: M = (I − K H) P = P − K (H P) = P − K phᵀ; P' = M (I − K H)ᵀ + K R Kᵀ
-    let m = *p - k * ph.transpose();
-    let mut mh = StateVec::zeros();
-    for &(j, a) in &obs.h {
-        mh += m.column(j) * a;
+    // Joseph form P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ, expanded for a scalar observation:
+    // with M = P − K phᵀ and mh = M Hᵀ = ph − K (H ph),
+    // P' = P − K phᵀ − mh Kᵀ + R K Kᵀ, evaluated in place on the upper triangle and mirrored
+    let hph = s - obs.r;
+    let mh = ph - k * hph;
+    for j in 0..N {
+        for i in 0..=j {
+            let v = p[(i, j)] - k[i] * ph[j] - mh[i] * k[j] + obs.r * k[i] * k[j];
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
     }
-    let updated = m - mh * k.transpose() + k * k.transpose() * obs.r;
-    *p = (updated + updated.transpose()) * 0.5;
     Ok(Outcome::Fused { nis })
 }
 
