@@ -1,0 +1,296 @@
+//! strapnav's message contract on iceoryx2 shared memory.
+//!
+//! Every message is `#[repr(C)]`, fixed-size, free of pointers, and carries its sensor time
+//! `t_ns` (signed nanoseconds on the run's shared clock: the dataset's clock in replay), a
+//! per-publisher sequence number `seq` and `flags` ([`flags`]). Type names carry a version
+//! (`strapnav::ImuSample::v1`): two processes connect only if name, size and alignment match,
+//! so a changed layout gets a new version rather than a silent misreading.
+//!
+//! Frames and units: NED navigation frame, FRD body frame, radians, metres, seconds, SI.
+//! Booleans are `u32` (0/1) and absent values NaN, so a C, C++ or Python client reads them
+//! without Rust's layout rules. The C layout of [`NavSolution`] is spelled out on the struct.
+
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
+/// Flag bits of every message.
+pub mod flags {
+    /// The publisher's last message: its stream ends here.
+    pub const END: u32 = 1;
+    /// Progress only ("nothing to say up to `t_ns`"): moves the stream's watermark, carries no data.
+    pub const HEARTBEAT: u32 = 2;
+    /// Connection probe of the start-up handshake: ignore.
+    pub const HELLO: u32 = 4;
+}
+
+/// Topic names, all in one place. A run's prefix (iceoryx2 `global.prefix`) keeps runs apart.
+pub mod topics {
+    pub const IMU: &str = "strapnav/imu/sample";
+    pub const GPS: &str = "strapnav/gps/fix";
+    pub const BARO: &str = "strapnav/baro/sample";
+    pub const MAG: &str = "strapnav/mag/sample";
+    pub const INS: &str = "strapnav/ins/state";
+    pub const EKF: &str = "strapnav/ekf/output";
+    pub const SOLUTION: &str = "strapnav/nav/solution";
+    pub const MODE: &str = "strapnav/nav/mode";
+    pub const HEALTH: &str = "strapnav/sys/health";
+    /// Every topic, in the recorder's topic-id order.
+    pub const ALL: [&str; 9] = [IMU, GPS, BARO, MAG, INS, EKF, SOLUTION, MODE, HEALTH];
+}
+
+/// What every message starts with.
+pub trait Message: Copy + Default + core::fmt::Debug + ZeroCopySend + Serialize + for<'de> Deserialize<'de> + 'static {
+    /// Topic the message travels on.
+    const TOPIC: &'static str;
+    fn t_ns(&self) -> i64;
+    fn seq(&self) -> u64;
+    fn flags(&self) -> u32;
+    /// A data-free message (END, HEARTBEAT, HELLO) at `t_ns`.
+    fn marker(t_ns: i64, seq: u64, flags: u32) -> Self;
+    /// True for END.
+    fn is_end(&self) -> bool {
+        self.flags() & flags::END != 0
+    }
+    /// True for a message without data (HEARTBEAT or HELLO).
+    fn is_marker(&self) -> bool {
+        self.flags() & (flags::HEARTBEAT | flags::HELLO) != 0
+    }
+}
+
+macro_rules! message {
+    ($t:ident, $topic:expr) => {
+        impl Message for $t {
+            const TOPIC: &'static str = $topic;
+            fn t_ns(&self) -> i64 {
+                self.t_ns
+            }
+            fn seq(&self) -> u64 {
+                self.seq
+            }
+            fn flags(&self) -> u32 {
+                self.flags
+            }
+            fn marker(t_ns: i64, seq: u64, flags: u32) -> Self {
+                Self { t_ns, seq, flags, ..Default::default() }
+            }
+        }
+    };
+}
+
+/// One IMU interval ending at `t_ns`: mean rate and mean specific force, body FRD, as measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::ImuSample::v1")]
+#[repr(C)]
+pub struct ImuSample {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    pub _reserved: u32,
+    /// rad/s
+    pub gyro_rad_s: [f64; 3],
+    /// m/s²
+    pub accel_m_s2: [f64; 3],
+}
+message!(ImuSample, topics::IMU);
+
+/// A GPS receiver epoch (antenna position). `fix` 0: no fix (other fields meaningless).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::GpsFix::v1")]
+#[repr(C)]
+pub struct GpsFix {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// 1: valid fix, 0: no fix.
+    pub fix: u32,
+    /// WGS-84 latitude, longitude (rad), ellipsoidal height (m).
+    pub lat_rad: f64,
+    pub lon_rad: f64,
+    pub h_m: f64,
+    /// NED velocity (m/s); NaN when the receiver gives none.
+    pub vel_ned_m_s: [f64; 3],
+    /// 1-σ accuracies: horizontal per axis (m), vertical (m), speed per axis (m/s); NaN: absent.
+    pub hacc_m: f64,
+    pub vacc_m: f64,
+    pub sacc_m_s: f64,
+}
+message!(GpsFix, topics::GPS);
+
+/// A barometer reading.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::BaroSample::v1")]
+#[repr(C)]
+pub struct BaroSample {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    pub _reserved: u32,
+    /// Static pressure (Pa).
+    pub pressure_pa: f64,
+    /// Sensor temperature (°C); NaN: absent.
+    pub temperature_c: f64,
+}
+message!(BaroSample, topics::BARO);
+
+/// A magnetometer reading, uncalibrated, body FRD.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::MagSample::v1")]
+#[repr(C)]
+pub struct MagSample {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    pub _reserved: u32,
+    /// µT
+    pub flux_ut: [f64; 3],
+}
+message!(MagSample, topics::MAG);
+
+/// The strapdown's state at one IMU epoch (strapdown → filter, supervisor).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::InsState::v1")]
+#[repr(C)]
+pub struct InsState {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// 0 waiting, 1 coarse alignment, 2 fine alignment, 3 navigating.
+    pub phase: u32,
+    pub align_epoch: u32,
+    /// 1 when judged stationary.
+    pub stationary: u32,
+    pub lat_rad: f64,
+    pub lon_rad: f64,
+    pub h_m: f64,
+    /// NED (m/s)
+    pub vel_ned_m_s: [f64; 3],
+    /// Body-to-NED quaternion [w, x, y, z].
+    pub q_bn: [f64; 4],
+    /// Corrected mean specific force (m/s²) and rate (rad/s) of the last interval, body.
+    pub f_b: [f64; 3],
+    pub w_b: [f64; 3],
+    pub dt_s: f64,
+    pub gyro_bias_rad_s: [f64; 3],
+    pub accel_bias_m_s2: [f64; 3],
+    pub gyro_scale: [f64; 3],
+    /// Mean barometric height of the coarse alignment (m AMSL); NaN: none.
+    pub baro_reference_m: f64,
+    /// Sequence number of the last filter output applied.
+    pub applied_through: u64,
+}
+message!(InsState, topics::INS);
+
+/// The filter's output (filter → strapdown, supervisor): a correction applied at the first
+/// epoch ≥ t + D, the solution's 1-σ, and the filter's progress.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::EkfOutput::v1")]
+#[repr(C)]
+pub struct EkfOutput {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    pub gps_rejected: u32,
+    pub gps_fused: u32,
+    pub diverged: u32,
+    /// The filter has handled every input up to this time (ns): all its outputs up to it are out.
+    pub progress_ns: i64,
+    /// Correction [δp NED m, δv NED m/s, δψ rad, δb_g rad/s, δb_a m/s², δs_g] (true = nominal + δ).
+    pub correction: [f64; 18],
+    /// Estimate subtracted from the published solution only (`paper` filter).
+    pub output_offset: [f64; 18],
+    pub std_pos_ned_m: [f64; 3],
+    pub std_vel_ned_m_s: [f64; 3],
+    pub std_att_rad: [f64; 3],
+}
+message!(EkfOutput, topics::EKF);
+
+/// The navigation solution at one IMU epoch (strapdown → consumers, recorder).
+///
+/// C layout (all little-endian, 8-byte aligned, 176 bytes):
+/// `int64 t_ns; uint64 seq; uint32 flags; uint32 phase; double lat_rad, lon_rad, h_m;
+/// double vel_ned_m_s[3]; double q_bn[4]; double roll_rad, pitch_rad, yaw_rad;
+/// double std_pos_ned_m[3]; double std_vel_ned_m_s[3];` — attitude ZYX from body FRD to NED,
+/// yaw from true north; std NaN before the filter runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::NavSolution::v1")]
+#[repr(C)]
+pub struct NavSolution {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// The strapdown's phase (as [`InsState::phase`]); the navigation mode is on `nav/mode`.
+    pub phase: u32,
+    pub lat_rad: f64,
+    pub lon_rad: f64,
+    pub h_m: f64,
+    pub vel_ned_m_s: [f64; 3],
+    pub q_bn: [f64; 4],
+    pub roll_rad: f64,
+    pub pitch_rad: f64,
+    pub yaw_rad: f64,
+    pub std_pos_ned_m: [f64; 3],
+    pub std_vel_ned_m_s: [f64; 3],
+}
+message!(NavSolution, topics::SOLUTION);
+
+/// A navigation mode transition (supervisor → everyone).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::ModeChange::v1")]
+#[repr(C)]
+pub struct ModeChange {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// 0 STARTUP, 1 ALIGN, 2 NAV, 3 OUTAGE, 4 FAULT.
+    pub mode: u32,
+    /// Reason code (see the supervisor's reasons, in declaration order).
+    pub reason: u32,
+    pub _reserved: u32,
+}
+message!(ModeChange, topics::MODE);
+
+/// Process liveness as the supervisor sees it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::Health::v1")]
+#[repr(C)]
+pub struct Health {
+    /// The supervisor's latest event time when it noticed.
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// 1: a process died, 2: a process (re)appeared.
+    pub event: u32,
+    /// Process id of the node concerned.
+    pub pid: u32,
+    pub _reserved: u32,
+    /// Node name, NUL-padded UTF-8.
+    pub node: [u8; 32],
+}
+message!(Health, topics::HEALTH);
+
+impl Health {
+    pub fn node_name(&self) -> String {
+        let end = self.node.iter().position(|b| *b == 0).unwrap_or(self.node.len());
+        String::from_utf8_lossy(&self.node[..end]).into_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_solution_has_the_documented_c_layout() {
+        assert_eq!(core::mem::size_of::<NavSolution>(), 176);
+        assert_eq!(core::mem::align_of::<NavSolution>(), 8);
+        assert_eq!(core::mem::offset_of!(NavSolution, lat_rad), 24);
+        assert_eq!(core::mem::offset_of!(NavSolution, std_vel_ned_m_s), 152);
+    }
+
+    #[test]
+    fn markers_carry_their_flags() {
+        let m = ImuSample::marker(5, 1, flags::END);
+        assert!(m.is_end() && !m.is_marker());
+        assert!(GpsFix::marker(5, 2, flags::HEARTBEAT).is_marker());
+    }
+}
