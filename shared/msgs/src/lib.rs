@@ -45,6 +45,8 @@ pub trait Message: Copy + Default + core::fmt::Debug + ZeroCopySend + Serialize 
     fn t_ns(&self) -> i64;
     fn seq(&self) -> u64;
     fn flags(&self) -> u32;
+    /// Replace the sequence number (the publisher numbers what it sends).
+    fn set_seq(&mut self, seq: u64);
     /// A data-free message (END, HEARTBEAT, HELLO) at `t_ns`.
     fn marker(t_ns: i64, seq: u64, flags: u32) -> Self;
     /// True for END.
@@ -69,6 +71,9 @@ macro_rules! message {
             }
             fn flags(&self) -> u32 {
                 self.flags
+            }
+            fn set_seq(&mut self, seq: u64) {
+                self.seq = seq;
             }
             fn marker(t_ns: i64, seq: u64, flags: u32) -> Self {
                 Self { t_ns, seq, flags, ..Default::default() }

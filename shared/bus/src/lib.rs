@@ -1,0 +1,391 @@
+//! The bus: the only code of strapnav that touches iceoryx2 (0.10.0).
+//!
+//! * [`BusConfig`]: a run's service prefix and root path, so parallel runs (tests, several
+//!   vehicles on one host) never see each other, and whether delivery is lossless (`--fast`
+//!   replay: back-pressure) or drops the oldest sample (live: a slow consumer never stalls
+//!   navigation).
+//! * [`Bus::publisher`] / [`Bus::subscriber`]: a typed publish/subscribe service paired with an
+//!   event service of the same name; every send is followed by a notification.
+//! * [`Pub::handshake`]: 0.10 drops samples sent before a subscriber's first receive, so a
+//!   publisher probes with HELLO markers until every expected subscriber is connected.
+//! * [`event_loop`]: a WaitSet that sleeps on the listeners (each attached with a deadline, so
+//!   a lost wake-up costs at most one deadline), drains them on every wake-up, and returns on
+//!   SIGINT/SIGTERM. Nothing spins.
+//! * [`Bus::sweep_dead_nodes`]: iceoryx2's dead-node detection, cleaning up what a crashed
+//!   process left behind.
+
+use core::time::Duration;
+use iceoryx2::node::NodeView;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use std::path::{Path as StdPath, PathBuf};
+use strapnav_msgs::{Message, flags};
+
+/// Why a bus operation failed (iceoryx2's errors, named by what was being done).
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    #[error("invalid bus configuration: {0}")]
+    Config(String),
+    #[error("cannot create the node {node:?}: {message}")]
+    Node { node: String, message: String },
+    #[error("topic {topic}: cannot {what}: {message}")]
+    Topic { topic: &'static str, what: &'static str, message: String },
+    #[error("event loop: {0}")]
+    Loop(String),
+}
+
+fn topic_err(topic: &'static str, what: &'static str) -> impl Fn(String) -> BusError {
+    move |message| BusError::Topic { topic, what, message }
+}
+
+/// A run's isolation and delivery settings; every process of the run uses the same.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BusConfig {
+    /// iceoryx2 service prefix (a file-name-safe word, e.g. `sn_4711_`).
+    pub prefix: String,
+    /// Root folder of the run's iceoryx2 files (e.g. `/tmp/strapnav/4711/`).
+    pub root: PathBuf,
+    /// Lossless delivery with back-pressure (replay `--fast`); otherwise the oldest sample of a
+    /// full queue is dropped.
+    pub lossless: bool,
+}
+
+impl BusConfig {
+    fn iceoryx(&self) -> Result<Config, BusError> {
+        let mut cfg = Config::default();
+        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).map_err(|e| BusError::Config(format!("prefix {:?}: {e:?}", self.prefix)))?;
+        let mut root = self.root.display().to_string();
+        if !root.ends_with('/') {
+            root.push('/');
+        }
+        cfg.global.set_root_path(&Path::new(root.as_bytes()).map_err(|e| BusError::Config(format!("root {root:?}: {e:?}")))?);
+        Ok(cfg)
+    }
+}
+
+/// Queue sizes: every subscriber keeps up to this many samples per topic.
+pub const BUFFER: usize = 1024;
+const MAX_PUBLISHERS: usize = 2;
+const MAX_SUBSCRIBERS: usize = 8;
+const MAX_NODES: usize = 16;
+/// Event id of "data sent".
+const EV_DATA: EventId = EventId::new(1);
+/// Event id the service emits when a notifier's process died.
+const EV_NOTIFIER_DEAD: EventId = EventId::new(2);
+
+/// A process's connection to the run's bus.
+pub struct Bus {
+    node: Node<ipc::Service>,
+    cfg: Config,
+    lossless: bool,
+}
+
+/// A node seen by [`Bus::sweep_dead_nodes`] or [`Bus::nodes`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeInfo {
+    pub name: String,
+    pub pid: i32,
+    pub alive: bool,
+}
+
+impl Bus {
+    /// Join the run's bus as node `name`.
+    pub fn open(bc: &BusConfig, name: &str) -> Result<Self, BusError> {
+        let cfg = bc.iceoryx()?;
+        let node_name: NodeName = name.try_into().map_err(|e| BusError::Node { node: name.into(), message: format!("{e:?}") })?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&cfg)
+            .create::<ipc::Service>()
+            .map_err(|e| BusError::Node { node: name.into(), message: format!("{e:?}") })?;
+        Ok(Self { node, cfg, lossless: bc.lossless })
+    }
+
+    fn service<M: Message>(&self) -> Result<(PortFactory<ipc::Service, M, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {
+        let name: ServiceName = M::TOPIC.try_into().map_err(|e| BusError::Topic { topic: M::TOPIC, what: "name the service", message: format!("{e:?}") })?;
+        let pubsub = self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<M>()
+            .history_size(0)
+            .subscriber_max_buffer_size(BUFFER)
+            .subscriber_max_borrowed_samples(4)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .enable_safe_overflow(!self.lossless)
+            .open_or_create()
+            .map_err(|e| BusError::Topic { topic: M::TOPIC, what: "open the publish-subscribe service", message: format!("{e:?}") })?;
+        // same name, event pattern: who sent what, and who died
+        let event = self
+            .node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(MAX_PUBLISHERS * 2)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .notifier_dead_event(EV_NOTIFIER_DEAD)
+            .open_or_create()
+            .map_err(|e| BusError::Topic { topic: M::TOPIC, what: "open the event service", message: format!("{e:?}") })?;
+        Ok((pubsub, event))
+    }
+
+    /// A publisher of `M` expecting `expected_subscribers` (for the handshake).
+    pub fn publisher<M: Message>(&self, expected_subscribers: usize) -> Result<Pub<M>, BusError> {
+        let (pubsub, event) = self.service::<M>()?;
+        let strategy = if self.lossless { BackpressureStrategy::RetryUntilDelivered } else { BackpressureStrategy::DiscardData };
+        let publisher = pubsub
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .backpressure_strategy(strategy)
+            .create()
+            .map_err(|e| topic_err(M::TOPIC, "create the publisher")(format!("{e:?}")))?;
+        let notifier = event
+            .notifier_builder()
+            .default_event_id(EV_DATA)
+            .create()
+            .map_err(|e| topic_err(M::TOPIC, "create the notifier")(format!("{e:?}")))?;
+        Ok(Pub { publisher, notifier, pubsub, seq: 0, expected: expected_subscribers })
+    }
+
+    /// A subscriber of `M`.
+    pub fn subscriber<M: Message>(&self) -> Result<Sub<M>, BusError> {
+        let (pubsub, event) = self.service::<M>()?;
+        let subscriber = pubsub
+            .subscriber_builder()
+            .buffer_size(BUFFER)
+            .create()
+            .map_err(|e| topic_err(M::TOPIC, "create the subscriber")(format!("{e:?}")))?;
+        let listener =
+            event.listener_builder().create().map_err(|e| topic_err(M::TOPIC, "create the listener")(format!("{e:?}")))?;
+        let sub = Sub { subscriber, listener };
+        // the first receive establishes this side of every connection (0.10)
+        sub.receive_raw(|_| {})?;
+        Ok(sub)
+    }
+
+    /// Nodes of this run, dead ones cleaned up (their shared memory released) on the way.
+    pub fn sweep_dead_nodes(&self) -> Vec<NodeInfo> {
+        let mut out = Vec::new();
+        let _ = Node::<ipc::Service>::list(&self.cfg, |state| {
+            match state {
+                NodeState::Alive(v) => out.push(info(&v, true)),
+                NodeState::Dead(v) => {
+                    out.push(info(&v, false));
+                    if let Err(e) = v.try_remove_stale_resources() {
+                        tracing::warn!("cannot remove a dead node's resources: {e:?}");
+                    }
+                }
+                _ => {}
+            }
+            CallbackProgression::Continue
+        });
+        out
+    }
+}
+
+fn info<V: NodeView>(v: &V, alive: bool) -> NodeInfo {
+    match v.details() {
+        Some(d) => NodeInfo { name: d.name().to_string(), pid: d.process_id().value(), alive },
+        None => NodeInfo { name: String::new(), pid: 0, alive },
+    }
+}
+
+/// A typed publisher with its notifier; fills in the sequence number.
+pub struct Pub<M: Message> {
+    publisher: Publisher<ipc::Service, M, ()>,
+    notifier: Notifier<ipc::Service>,
+    pubsub: PortFactory<ipc::Service, M, ()>,
+    seq: u64,
+    expected: usize,
+}
+
+impl<M: Message> Pub<M> {
+    /// Send `m` (its `seq` replaced by this publisher's next) and notify; returns how many
+    /// subscribers received it. Lossless runs block while a subscriber's queue is full.
+    pub fn send(&mut self, mut m: M) -> Result<usize, BusError> {
+        self.seq += 1;
+        m.set_seq(self.seq);
+        let n = self.publisher.send_copy(m).map_err(|e| topic_err(M::TOPIC, "send")(format!("{e:?}")))?;
+        self.notifier.notify().map_err(|e| topic_err(M::TOPIC, "notify")(format!("{e:?}")))?;
+        Ok(n)
+    }
+
+    /// Subscribers currently attached to the topic.
+    pub fn subscribers(&self) -> usize {
+        self.pubsub.dynamic_config().number_of_subscribers()
+    }
+
+    /// The expected number of subscribers.
+    pub fn expected(&self) -> usize {
+        self.expected
+    }
+
+    /// One handshake probe: a HELLO marker; true once it reached every expected subscriber
+    /// (then every later sample reaches them too).
+    pub fn probe(&mut self, t_ns: i64) -> Result<bool, BusError> {
+        let n = self.send(M::marker(t_ns, 0, flags::HELLO))?;
+        Ok(n >= self.expected)
+    }
+
+    /// Probe every `period` until all expected subscribers are connected, sleeping in a WaitSet
+    /// meanwhile; `Ok(false)` when a termination was requested first.
+    pub fn handshake(&mut self, period: Duration) -> Result<bool, BusError> {
+        if self.probe(i64::MIN)? {
+            return Ok(true);
+        }
+        let ws = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        let tick = ws.attach_interval(period).map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        let mut done = false;
+        let mut error = None;
+        loop {
+            let r = ws
+                .wait_and_process_once(|id| {
+                    if id.has_event_from(&tick) {
+                        match self.probe(i64::MIN) {
+                            Ok(true) => done = true,
+                            Ok(false) => {}
+                            Err(e) => error = Some(e),
+                        }
+                    }
+                    CallbackProgression::Continue
+                })
+                .map_err(|e| BusError::Loop(format!("{e:?}")))?;
+            if let Some(e) = error {
+                return Err(e);
+            }
+            if done {
+                return Ok(true);
+            }
+            if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+                return Ok(false);
+            }
+        }
+    }
+}
+
+/// A typed subscriber with its listener.
+pub struct Sub<M: Message> {
+    subscriber: Subscriber<ipc::Service, M, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl<M: Message> Sub<M> {
+    fn receive_raw(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
+        let mut n = 0;
+        while let Some(s) = self.subscriber.receive().map_err(|e| topic_err(M::TOPIC, "receive")(format!("{e:?}")))? {
+            f(*s);
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Everything queued, oldest first; HELLO probes are dropped here.
+    pub fn drain(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
+        self.receive_raw(|m| {
+            if m.flags() & flags::HELLO == 0 {
+                f(m)
+            }
+        })
+    }
+
+    pub fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
+    }
+}
+
+/// How an [`event_loop`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// The handler said it is done.
+    Done,
+    /// SIGINT or SIGTERM.
+    Terminated,
+}
+
+/// What the handler wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    Stop,
+}
+
+/// Sleep until any listener fires (or `deadline` passes without one, or `tick` elapses), drain
+/// every listener, call `handler` once, repeat. Returns on [`Flow::Stop`] or a termination request.
+pub fn event_loop(
+    listeners: &[&Listener<ipc::Service>],
+    deadline: Duration,
+    tick: Option<Duration>,
+    mut handler: impl FnMut() -> Result<Flow, BusError>,
+) -> Result<Exit, BusError> {
+    let ws = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| BusError::Loop(format!("{e:?}")))?;
+    let mut guards = Vec::with_capacity(listeners.len());
+    for l in listeners {
+        guards.push(ws.attach_deadline(*l, deadline).map_err(|e| BusError::Loop(format!("{e:?}")))?);
+    }
+    let _tick = match tick {
+        Some(t) => Some(ws.attach_interval(t).map_err(|e| BusError::Loop(format!("{e:?}")))?),
+        None => None,
+    };
+    // the first call happens at once: inputs may already be queued
+    if handler()? == Flow::Stop {
+        return Ok(Exit::Done);
+    }
+    loop {
+        let r = ws
+            .wait_and_process_once(|_| CallbackProgression::Continue)
+            .map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+            return Ok(Exit::Terminated);
+        }
+        // drain every listener (an undrained one wakes the WaitSet again at once; and a
+        // notification can be lost, so the deadline path drains too)
+        for l in listeners {
+            l.try_wait(|_| {}).map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        }
+        if handler()? == Flow::Stop {
+            return Ok(Exit::Done);
+        }
+    }
+}
+
+/// Remove a finished run's files: `/dev/shm/<prefix>*` and its root folder. Call only when
+/// every process of the run has exited.
+pub fn remove_run_files(bc: &BusConfig) -> std::io::Result<usize> {
+    let mut removed = 0;
+    if let Ok(dir) = std::fs::read_dir("/dev/shm") {
+        for e in dir.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&bc.prefix) {
+                std::fs::remove_file(e.path())?;
+                removed += 1;
+            }
+        }
+    }
+    if StdPath::new(&bc.root).exists() {
+        std::fs::remove_dir_all(&bc.root)?;
+        removed += 1;
+    }
+    Ok(removed)
+}
+
+/// The run's leftover files (for tests): `/dev/shm/<prefix>*` and the root folder if present.
+pub fn run_files(bc: &BusConfig) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(dir) = std::fs::read_dir("/dev/shm") {
+        for e in dir.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&bc.prefix) {
+                out.push(e.path());
+            }
+        }
+    }
+    if StdPath::new(&bc.root).exists() {
+        out.push(bc.root.clone());
+    }
+    out
+}
