@@ -199,6 +199,9 @@ pub struct EkfOutput {
     pub diverged: u32,
     /// The filter has handled every input up to this time (ns): all its outputs up to it are out.
     pub progress_ns: i64,
+    /// The filter's own output number (0 for progress-only messages): the strapdown reports the
+    /// last one applied in [`InsState::applied_through`].
+    pub output_seq: u64,
     /// Correction [δp NED m, δv NED m/s, δψ rad, δb_g rad/s, δb_a m/s², δs_g] (true = nominal + δ).
     pub correction: [f64; 18],
     /// Estimate subtracted from the published solution only (`paper` filter).

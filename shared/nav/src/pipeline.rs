@@ -62,6 +62,31 @@ pub struct Solution {
     pub std_vel_ned: Option<Vector3<f64>>,
 }
 
+/// The solution the strapdown publishes at the epoch of `s` (its state, the last applied filter
+/// output's offset and 1-σ); its mode is settled later, from the supervisor.
+pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Solution {
+    let out = strapdown.last_output();
+    let (pos, vel, q) = match out {
+        Some(o) => strapdown.corrected(s, &o.output_offset),
+        None => (s.pos, s.vel_ned, s.q_bn),
+    };
+    let navigating = matches!(s.phase, InsPhase::Fine | InsPhase::Navigating);
+    Solution {
+        t_ns: s.t_ns,
+        pos,
+        vel_ned: vel,
+        q_bn: q,
+        mode: Mode::Align,
+        std_pos_ned: out.filter(|_| navigating).map(|o| o.std_pos_ned),
+        std_vel_ned: out.filter(|_| navigating).map(|o| o.std_vel_ned),
+    }
+}
+
+/// Whether the `epoch`-th accepted IMU sample (1-based) is published under `decimation`.
+pub fn is_published(epoch: u64, decimation: u32) -> bool {
+    (epoch - 1) % u64::from(decimation.max(1)) == 0
+}
+
 /// Counters of the whole pipeline.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PipelineStats {
@@ -149,32 +174,14 @@ impl Pipeline {
     fn on_imu(&mut self, s: &ImuSample) -> Result<(), InputError> {
         let state = self.strapdown.on_imu(s)?;
         self.epoch += 1;
-        if (self.epoch - 1) % u64::from(self.decimation) == 0 {
-            let row = self.solution(&state);
+        if is_published(self.epoch, self.decimation) {
+            let row = solution_for(&self.strapdown, &state);
             self.pending.push_back(row);
         }
         self.ekf.on_ins(&state);
         self.supervisor.on_ins(&state);
         self.last_state = Some(state);
         Ok(())
-    }
-
-    fn solution(&self, s: &InsState) -> Solution {
-        let out = self.strapdown.last_output();
-        let (pos, vel, q) = match out {
-            Some(o) => self.strapdown.corrected(s, &o.output_offset),
-            None => (s.pos, s.vel_ned, s.q_bn),
-        };
-        let navigating = matches!(s.phase, InsPhase::Fine | InsPhase::Navigating);
-        Solution {
-            t_ns: s.t_ns,
-            pos,
-            vel_ned: vel,
-            q_bn: q,
-            mode: Mode::Align,
-            std_pos_ned: out.filter(|_| navigating).map(|o| o.std_pos_ned),
-            std_vel_ned: out.filter(|_| navigating).map(|o| o.std_vel_ned),
-        }
     }
 
     /// Filter outputs to the strapdown (applied after D) and the supervisor; mode changes logged.

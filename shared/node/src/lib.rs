@@ -1,0 +1,12 @@
+//! The runtime of a strapnav process: the run file every process reads ([`run`]), the wire ↔
+//! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`]), driver
+//! sources ([`source`]) and the recorder's log ([`log`]).
+
+pub mod convert;
+pub mod log;
+pub mod merge;
+pub mod run;
+pub mod source;
+
+pub use merge::Merger;
+pub use run::{RunSpec, Sensor, SourceSpec};

@@ -1,0 +1,221 @@
+//! The recorder's message log: every topic in one append-only file of framed, checksummed
+//! records, readable up to the last complete frame after a crash of anything (the recorder
+//! included), and its export to `solution.csv`.
+//!
+//! Frame: magic `SNF1` (4 bytes) | topic id u16 LE | reserved u16 | payload length u32 LE |
+//! CRC-32 of the payload u32 LE | payload (bincode, standard configuration, of the message).
+
+use crate::convert;
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+use strapnav_io::{CsvWriter, SolutionRow};
+use strapnav_msgs::{Message, ModeChange, NavSolution, topics};
+use strapnav_nav::messages::Mode;
+
+const MAGIC: [u8; 4] = *b"SNF1";
+const HEADER: usize = 16;
+
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: cannot encode a message: {message}")]
+    Encode { path: PathBuf, message: String },
+    #[error(transparent)]
+    Csv(#[from] strapnav_io::CsvError),
+}
+
+/// Id of a topic in the log (its index in [`topics::ALL`]).
+pub fn topic_id(topic: &str) -> u16 {
+    topics::ALL.iter().position(|t| *t == topic).unwrap_or(u16::MAX as usize) as u16
+}
+
+/// Appends frames.
+pub struct LogWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+    frames: u64,
+}
+
+impl LogWriter {
+    pub fn create(path: &Path) -> Result<Self, LogError> {
+        let f = File::create(path).map_err(|source| LogError::Io { path: path.into(), source })?;
+        Ok(Self { path: path.into(), out: BufWriter::with_capacity(1 << 20, f), frames: 0 })
+    }
+
+    pub fn write<M: Message>(&mut self, m: &M) -> Result<(), LogError> {
+        let payload = bincode::serde::encode_to_vec(m, bincode::config::standard())
+            .map_err(|e| LogError::Encode { path: self.path.clone(), message: e.to_string() })?;
+        let mut head = [0u8; HEADER];
+        head[..4].copy_from_slice(&MAGIC);
+        head[4..6].copy_from_slice(&topic_id(M::TOPIC).to_le_bytes());
+        head[8..12].copy_from_slice(&(payload.len() as u32).to_le_bytes());
+        head[12..16].copy_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        let io = |source| LogError::Io { path: self.path.clone(), source };
+        self.out.write_all(&head).map_err(io)?;
+        self.out.write_all(&payload).map_err(|source| LogError::Io { path: self.path.clone(), source })?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Push buffered frames to the file (the recorder does so on every wake-up).
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        self.out.flush().map_err(|source| LogError::Io { path: self.path.clone(), source })
+    }
+
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+}
+
+/// One frame read back.
+pub struct Frame {
+    pub topic: u16,
+    pub payload: Vec<u8>,
+}
+
+impl Frame {
+    /// Decode as `M` (None if the topic or the bytes do not fit).
+    pub fn decode<M: Message>(&self) -> Option<M> {
+        if self.topic != topic_id(M::TOPIC) {
+            return None;
+        }
+        bincode::serde::decode_from_slice(&self.payload, bincode::config::standard()).ok().map(|(m, _)| m)
+    }
+}
+
+/// Reads frames until the end or the first incomplete or corrupt one.
+pub struct LogReader {
+    input: BufReader<File>,
+    /// Corrupt frames met (bad magic or checksum): reading stops at the first.
+    pub corrupt: u64,
+    /// Bytes after the last complete frame (a crash mid-write).
+    pub truncated: bool,
+}
+
+impl LogReader {
+    pub fn open(path: &Path) -> Result<Self, LogError> {
+        let f = File::open(path).map_err(|source| LogError::Io { path: path.into(), source })?;
+        Ok(Self { input: BufReader::with_capacity(1 << 20, f), corrupt: 0, truncated: false })
+    }
+}
+
+impl Iterator for LogReader {
+    type Item = Frame;
+    fn next(&mut self) -> Option<Frame> {
+        // a clean end has no bytes left; a partial frame is a write cut short by a crash
+        match self.input.fill_buf() {
+            Ok([]) => return None,
+            Ok(_) => {}
+            Err(_) => return None,
+        }
+        let mut head = [0u8; HEADER];
+        if self.input.read_exact(&mut head).is_err() {
+            self.truncated = true;
+            return None;
+        }
+        if head[..4] != MAGIC {
+            self.corrupt += 1;
+            return None;
+        }
+        let topic = u16::from_le_bytes([head[4], head[5]]);
+        let len = u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize;
+        let crc = u32::from_le_bytes([head[12], head[13], head[14], head[15]]);
+        if len > 1 << 20 {
+            self.corrupt += 1;
+            return None;
+        }
+        let mut payload = vec![0u8; len];
+        if self.input.read_exact(&mut payload).is_err() {
+            self.truncated = true;
+            return None;
+        }
+        if crc32fast::hash(&payload) != crc {
+            self.corrupt += 1;
+            return None;
+        }
+        Some(Frame { topic, payload })
+    }
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExportSummary {
+    pub frames: u64,
+    pub rows: u64,
+    pub mode_changes: u64,
+    pub corrupt: u64,
+    pub truncated: bool,
+}
+
+/// `solution.csv` from a log: every recorded solution with the mode the supervisor held at its
+/// time (its last transition at or before it).
+pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError> {
+    let mut reader = LogReader::open(log)?;
+    let (mut solutions, mut modes) = (Vec::new(), Vec::new());
+    let mut frames = 0;
+    for f in reader.by_ref() {
+        frames += 1;
+        if let Some(s) = f.decode::<NavSolution>() {
+            if !s.is_marker() && !s.is_end() {
+                solutions.push(s);
+            }
+        } else if let Some(m) = f.decode::<ModeChange>() {
+            if !m.is_marker() && !m.is_end() {
+                modes.push(convert::mode_from_msg(&m));
+            }
+        }
+    }
+    solutions.sort_by_key(|s| s.t_ns);
+    modes.sort_by_key(|m| m.t_ns);
+    let mut w = CsvWriter::<SolutionRow>::create(csv)?;
+    for s in &solutions {
+        let i = modes.partition_point(|m| m.t_ns <= s.t_ns);
+        let mode = if i == 0 { Mode::Startup } else { modes[i - 1].mode };
+        w.write(&strapnav_replay::solution_row(&convert::solution_from_msg(s, mode)))?;
+    }
+    w.finish()?;
+    Ok(ExportSummary {
+        frames,
+        rows: solutions.len() as u64,
+        mode_changes: modes.len() as u64,
+        corrupt: reader.corrupt,
+        truncated: reader.truncated,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use strapnav_msgs::ImuSample;
+
+    #[test]
+    fn frames_round_trip_and_a_crash_mid_write_loses_only_the_last_frame() {
+        let path = std::env::temp_dir().join(format!("strapnav-log-{}.bin", std::process::id()));
+        let mut w = LogWriter::create(&path).unwrap();
+        for k in 0..10 {
+            w.write(&ImuSample { t_ns: k, gyro_rad_s: [k as f64, 0.5, -0.25], ..Default::default() }).unwrap();
+        }
+        w.flush().unwrap();
+        drop(w);
+        let frames: Vec<ImuSample> = LogReader::open(&path).unwrap().filter_map(|f| f.decode()).collect();
+        assert_eq!(frames.len(), 10);
+        assert_eq!(frames[7].gyro_rad_s, [7.0, 0.5, -0.25]);
+        // cut the file in the middle of the last frame
+        let len = std::fs::metadata(&path).unwrap().len();
+        let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        f.set_len(len - 5).unwrap();
+        let mut r = LogReader::open(&path).unwrap();
+        assert_eq!(r.by_ref().count(), 9);
+        assert!(r.truncated);
+        // flip a payload byte: the checksum stops the read there
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[HEADER + 2] ^= 0xff;
+        std::fs::write(&path, &bytes).unwrap();
+        let mut r = LogReader::open(&path).unwrap();
+        assert_eq!(r.by_ref().count(), 0);
+        assert_eq!(r.corrupt, 1);
+        std::fs::remove_file(&path).unwrap();
+    }
+}

@@ -1,0 +1,138 @@
+//! The run file: what `strapnav run` tells every process of a run (bus isolation, timing,
+//! sources, the navigation configuration, who subscribes to what, where output goes).
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use strapnav_earth::magnetic::CivilDate;
+use strapnav_nav::NavConfig;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{path}: cannot write: {source}")]
+    Write { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+}
+
+/// A sensor stream of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sensor {
+    Imu,
+    Gps,
+    Baro,
+    Mag,
+}
+
+impl Sensor {
+    pub const ALL: [Sensor; 4] = [Sensor::Imu, Sensor::Gps, Sensor::Baro, Sensor::Mag];
+    pub fn name(self) -> &'static str {
+        match self {
+            Sensor::Imu => "imu",
+            Sensor::Gps => "gps",
+            Sensor::Baro => "baro",
+            Sensor::Mag => "mag",
+        }
+    }
+    pub fn topic(self) -> &'static str {
+        match self {
+            Sensor::Imu => strapnav_msgs::topics::IMU,
+            Sensor::Gps => strapnav_msgs::topics::GPS,
+            Sensor::Baro => strapnav_msgs::topics::BARO,
+            Sensor::Mag => strapnav_msgs::topics::MAG,
+        }
+    }
+}
+
+impl std::str::FromStr for Sensor {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Sensor::ALL.into_iter().find(|x| x.name() == s).ok_or_else(|| format!("{s:?} is not one of imu, gps, baro, mag"))
+    }
+}
+
+/// Where a driver's samples come from. Device sources come later; the seam is here.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SourceSpec {
+    /// The sensor's file of a dataset directory.
+    Dataset { dir: PathBuf },
+    /// The simulator: the shared scenario (`paper` or a file) and seed, so several drivers
+    /// simulate one vehicle.
+    Sim { scenario: String, seed: u64 },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BusSection {
+    pub prefix: String,
+    pub root: PathBuf,
+    pub lossless: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Replay as fast as the pipeline can go (lossless, back-pressure, deterministic).
+    pub fast: bool,
+    /// Otherwise pace at `speed` × real time.
+    pub speed: f64,
+    /// Live: how long a consumer waits for a lagging stream before going on without it (ms).
+    pub watermark_budget_ms: f64,
+    /// Live: a driver with nothing to send reports progress this often (s of event time).
+    pub heartbeat_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutSection {
+    pub dir: PathBuf,
+    /// The recorder's message log.
+    pub log: PathBuf,
+}
+
+/// The whole run file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    pub bus: BusSection,
+    pub timing: Timing,
+    /// The day of the data (magnetic model).
+    pub date: CivilDate,
+    /// Sources of the sensor streams present in this run.
+    pub sources: BTreeMap<Sensor, SourceSpec>,
+    /// Expected subscribers per topic name (the publishers' start-up handshake).
+    pub subscribers: BTreeMap<String, usize>,
+    pub out: OutSection,
+    pub nav: NavConfig,
+}
+
+impl RunSpec {
+    pub fn load(path: &Path) -> Result<Self, RunError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RunError::Read { path: path.into(), source })?;
+        toml::from_str(&text).map_err(|e| RunError::Parse { path: path.into(), message: e.to_string() })
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), RunError> {
+        let text = toml::to_string(self).map_err(|e| RunError::Parse { path: path.into(), message: e.to_string() })?;
+        std::fs::write(path, text).map_err(|source| RunError::Write { path: path.into(), source })
+    }
+
+    pub fn bus_config(&self) -> strapnav_bus::BusConfig {
+        strapnav_bus::BusConfig { prefix: self.bus.prefix.clone(), root: self.bus.root.clone(), lossless: self.bus.lossless }
+    }
+
+    /// Sensor streams present, in priority order.
+    pub fn sensors(&self) -> Vec<Sensor> {
+        self.sources.keys().copied().collect()
+    }
+
+    /// Expected subscribers of `topic` (0 when none is configured).
+    pub fn expected(&self, topic: &str) -> usize {
+        self.subscribers.get(topic).copied().unwrap_or(0)
+    }
+}
+
