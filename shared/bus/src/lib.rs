@@ -69,6 +69,9 @@ impl BusConfig {
     }
 }
 
+/// A subscriber's wake-up handle, as [`event_loop`] takes it.
+pub type ListenerRef = Listener<ipc::Service>;
+
 /// Queue sizes: every subscriber keeps up to this many samples per topic.
 pub const BUFFER: usize = 1024;
 const MAX_PUBLISHERS: usize = 2;
@@ -217,6 +220,19 @@ impl<M: Message> Pub<M> {
         Ok(n)
     }
 
+    /// Send without notifying (batching in `--fast` replay: notify every few samples, the
+    /// subscribers' deadlines cover a lost one).
+    pub fn send_quiet(&mut self, mut m: M) -> Result<usize, BusError> {
+        self.seq += 1;
+        m.set_seq(self.seq);
+        self.publisher.send_copy(m).map_err(|e| topic_err(M::TOPIC, "send")(format!("{e:?}")))
+    }
+
+    /// Wake the subscribers.
+    pub fn notify(&self) -> Result<(), BusError> {
+        self.notifier.notify().map(|_| ()).map_err(|e| topic_err(M::TOPIC, "notify")(format!("{e:?}")))
+    }
+
     /// Subscribers currently attached to the topic.
     pub fn subscribers(&self) -> usize {
         self.pubsub.dynamic_config().number_of_subscribers()
@@ -324,6 +340,9 @@ pub fn event_loop(
     tick: Option<Duration>,
     mut handler: impl FnMut() -> Result<Flow, BusError>,
 ) -> Result<Exit, BusError> {
+    if listeners.is_empty() && tick.is_none() {
+        return Err(BusError::Loop("nothing to wait for: no listener and no tick".into()));
+    }
     let ws = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| BusError::Loop(format!("{e:?}")))?;
     let mut guards = Vec::with_capacity(listeners.len());
     for l in listeners {
@@ -353,6 +372,12 @@ pub fn event_loop(
             return Ok(Exit::Done);
         }
     }
+}
+
+/// True once SIGINT or SIGTERM arrived (iceoryx2's handler, installed by the first WaitSet or
+/// by this call). For loops that do not sleep in a WaitSet (a `--fast` driver streaming).
+pub fn termination_requested() -> bool {
+    iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
 }
 
 /// Remove a finished run's files: `/dev/shm/<prefix>*` and its root folder. Call only when

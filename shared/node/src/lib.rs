@@ -3,6 +3,8 @@
 //! sources ([`source`]) and the recorder's log ([`log`]).
 
 pub mod convert;
+pub mod driver;
+pub mod lifecycle;
 pub mod log;
 pub mod merge;
 pub mod run;

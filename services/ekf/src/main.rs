@@ -1,0 +1,118 @@
+//! The filter process: a thin loop around the core's EKF stage. It takes the strapdown's states
+//! and the aiding sensors in event-time order (`--fast`) or on arrival (live), and publishes
+//! every output with its progress ("done through t"), which paces the strapdown.
+
+use core::time::Duration;
+use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
+use strapnav_msgs::{self as m, Message, flags};
+use strapnav_nav::ekf::Ekf;
+use strapnav_node::convert;
+use strapnav_node::lifecycle::{Outlet, handshake, linger};
+use strapnav_node::{Merger, Sensor};
+
+#[derive(Debug, Clone, Copy)]
+enum Ev {
+    Ins(m::InsState),
+    Gps(m::GpsFix),
+    Baro(m::BaroSample),
+    Mag(m::MagSample),
+}
+
+fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> Result<(), strapnav_bus::BusError> {
+    if let Some(s) = sub {
+        s.drain(|msg| {
+            if msg.is_end() {
+                merger.end(k);
+            } else if msg.flags() & flags::HEARTBEAT != 0 {
+                merger.heartbeat(k, msg.t_ns());
+            } else {
+                merger.push(k, msg.t_ns(), wrap(msg));
+            }
+        })?;
+    }
+    Ok(())
+}
+
+pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    let bus = Bus::open(&spec.bus_config(), &args.name)?;
+    let has = |s: Sensor| spec.sources.contains_key(&s);
+    let ins: Option<Sub<m::InsState>> = Some(bus.subscriber()?);
+    let gps: Option<Sub<m::GpsFix>> = has(Sensor::Gps).then(|| bus.subscriber()).transpose()?;
+    let baro: Option<Sub<m::BaroSample>> = has(Sensor::Baro).then(|| bus.subscriber()).transpose()?;
+    let mag: Option<Sub<m::MagSample>> = has(Sensor::Mag).then(|| bus.subscriber()).transpose()?;
+    let mut out: Pub<m::EkfOutput> = bus.publisher(spec.expected(m::topics::EKF))?;
+
+    let mut merger: Merger<Ev> = Merger::new(4);
+    for (k, s) in [Sensor::Gps, Sensor::Baro, Sensor::Mag].iter().enumerate() {
+        if !has(*s) {
+            merger.end(k + 1);
+        }
+    }
+    let mut ekf = Ekf::new(&spec.nav, spec.date);
+    let fast = spec.timing.fast;
+    let mut listeners = Vec::new();
+    listeners.extend(ins.as_ref().map(|s| s.listener()));
+    listeners.extend(gps.as_ref().map(|s| s.listener()));
+    listeners.extend(baro.as_ref().map(|s| s.listener()));
+    listeners.extend(mag.as_ref().map(|s| s.listener()));
+    let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
+        feed(&ins, merger, 0, Ev::Ins)?;
+        feed(&gps, merger, 1, Ev::Gps)?;
+        feed(&baro, merger, 2, Ev::Baro)?;
+        feed(&mag, merger, 3, Ev::Mag)
+    };
+    let mut outlets: [&mut dyn Outlet; 1] = [&mut out];
+    if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
+        return Ok(());
+    }
+
+    let mut progress_sent = i64::MIN;
+    let mut refused = 0u64;
+    let mut outputs = 0u64;
+    event_loop(&listeners, Duration::from_millis(100), None, || {
+        drain(&mut merger)?;
+        loop {
+            let next = if fast { merger.pop() } else { merger.pop_forced() };
+            let Some((_, t, ev)) = next else { break };
+            let r = match ev {
+                Ev::Ins(s) => {
+                    ekf.on_ins(&convert::ins_from_msg(&s));
+                    Ok(())
+                }
+                Ev::Gps(f) => ekf.on_gps(&convert::gps_from_msg(&f)),
+                Ev::Baro(b) => ekf.on_baro(&convert::baro_from_msg(&b)),
+                Ev::Mag(x) => ekf.on_mag(&convert::mag_from_msg(&x)),
+            };
+            if let Err(e) = r {
+                refused += 1;
+                if refused <= 20 {
+                    tracing::warn!("{}: input refused: {e}", args.name);
+                }
+            }
+            // everything before t is done; this event's outputs are tagged t
+            for o in ekf.take_outputs() {
+                out.send_quiet(convert::ekf_to_msg(&o, t - 1))?;
+                outputs += 1;
+            }
+        }
+        // everything up to the low watermark is done (in live mode: whatever arrived)
+        let progress = if fast { merger.low_watermark() } else { i64::MAX - 1 };
+        if progress > progress_sent {
+            out.send_quiet(m::EkfOutput { progress_ns: progress, ..m::EkfOutput::marker(progress.min(i64::MAX - 1), 0, flags::HEARTBEAT) })?;
+            progress_sent = progress;
+        }
+        out.notify()?;
+        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+    })?;
+    out.send(m::EkfOutput { progress_ns: i64::MAX, ..m::EkfOutput::marker(i64::MAX, 0, flags::END) })?;
+    tracing::info!("{}: {outputs} outputs, {refused} inputs refused, stats {:?}", args.name, ekf.stats);
+    drop(listeners);
+    drop((ins, gps, baro, mag));
+    linger(&[&out], Duration::from_secs(30))?;
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    strapnav_service::main("ekf", run)
+}

@@ -1,0 +1,167 @@
+//! The strapdown process: a thin loop around the core's strapdown stage. In `--fast` replay it
+//! takes its inputs in event-time order (watermarks) and integrates IMU sample t only once the
+//! filter is done through t − D, so it computes exactly what `strapnav solve` does; live, it
+//! takes every input on arrival.
+
+use core::time::Duration;
+use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
+use strapnav_msgs::{self as m, Message, flags};
+use strapnav_nav::pipeline::{is_published, solution_for};
+use strapnav_nav::strapdown::Strapdown;
+use strapnav_node::convert;
+use strapnav_node::lifecycle::{Outlet, handshake, linger};
+use strapnav_node::{Merger, Sensor};
+
+#[derive(Debug, Clone, Copy)]
+enum Ev {
+    Imu(m::ImuSample),
+    Gps(m::GpsFix),
+    Baro(m::BaroSample),
+    Mag(m::MagSample),
+}
+
+/// Feed one subscriber's messages into the merger as stream `k`.
+fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> anyhow::Result<()> {
+    if let Some(s) = sub {
+        s.drain(|msg| {
+            if msg.is_end() {
+                merger.end(k);
+            } else if msg.flags() & flags::HEARTBEAT != 0 {
+                merger.heartbeat(k, msg.t_ns());
+            } else {
+                merger.push(k, msg.t_ns(), wrap(msg));
+            }
+        })?;
+    }
+    Ok(())
+}
+
+pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    let bus = Bus::open(&spec.bus_config(), &args.name)?;
+    let has = |s: Sensor| spec.sources.contains_key(&s);
+    let imu: Option<Sub<m::ImuSample>> = has(Sensor::Imu).then(|| bus.subscriber()).transpose()?;
+    let gps: Option<Sub<m::GpsFix>> = has(Sensor::Gps).then(|| bus.subscriber()).transpose()?;
+    let baro: Option<Sub<m::BaroSample>> = has(Sensor::Baro).then(|| bus.subscriber()).transpose()?;
+    let mag: Option<Sub<m::MagSample>> = has(Sensor::Mag).then(|| bus.subscriber()).transpose()?;
+    let ekf: Sub<m::EkfOutput> = bus.subscriber()?;
+    let mut ins_pub: Pub<m::InsState> = bus.publisher(spec.expected(m::topics::INS))?;
+    let mut sol_pub: Pub<m::NavSolution> = bus.publisher(spec.expected(m::topics::SOLUTION))?;
+
+    let mut merger: Merger<Ev> = Merger::new(4);
+    for (k, s) in Sensor::ALL.iter().enumerate() {
+        if !has(*s) {
+            merger.end(k);
+        }
+    }
+    let mut strapdown = Strapdown::new(&spec.nav, spec.date);
+    let delay_ns = (spec.nav.ekf.correction_delay_s * 1e9).round() as i64;
+    let decimation = spec.nav.output.decimation;
+    let fast = spec.timing.fast;
+    let mut ekf_progress = i64::MIN;
+    let mut epoch = 0u64;
+    let mut refused = 0u64;
+
+    let mut listeners = vec![ekf.listener()];
+    listeners.extend(imu.as_ref().map(|s| s.listener()));
+    listeners.extend(gps.as_ref().map(|s| s.listener()));
+    listeners.extend(baro.as_ref().map(|s| s.listener()));
+    listeners.extend(mag.as_ref().map(|s| s.listener()));
+
+    let drain = |merger: &mut Merger<Ev>, strapdown: &mut Strapdown, ekf_progress: &mut i64| -> anyhow::Result<()> {
+        feed(&imu, merger, 0, Ev::Imu)?;
+        feed(&gps, merger, 1, Ev::Gps)?;
+        feed(&baro, merger, 2, Ev::Baro)?;
+        feed(&mag, merger, 3, Ev::Mag)?;
+        ekf.drain(|o| {
+            if o.is_end() {
+                *ekf_progress = i64::MAX;
+            } else {
+                if !o.is_marker() {
+                    strapdown.on_ekf(&convert::ekf_from_msg(&o));
+                }
+                *ekf_progress = (*ekf_progress).max(o.progress_ns);
+            }
+        })?;
+        Ok(())
+    };
+
+    let mut outlets: [&mut dyn Outlet; 2] = [&mut ins_pub, &mut sol_pub];
+    let connected = handshake(&listeners, &mut outlets, || {
+        drain(&mut merger, &mut strapdown, &mut ekf_progress).map_err(|e| strapnav_bus::BusError::Loop(e.to_string()))
+    })?;
+    if !connected {
+        return Ok(());
+    }
+
+    let mut failure: Option<anyhow::Error> = None;
+    event_loop(&listeners, Duration::from_millis(100), None, || {
+        if let Err(e) = drain(&mut merger, &mut strapdown, &mut ekf_progress) {
+            failure = Some(e);
+            return Ok(Flow::Stop);
+        }
+        let mut sent = false;
+        loop {
+            // fast: in event-time order, IMU t only once the filter is done through t − D
+            let next = if fast {
+                match merger.peek_time() {
+                    Some((t, 0)) if ekf_progress < t.saturating_sub(delay_ns) => None,
+                    Some(_) => merger.pop(),
+                    None => None,
+                }
+            } else {
+                merger.pop_forced()
+            };
+            let Some((_, _, ev)) = next else { break };
+            let result = match ev {
+                Ev::Imu(s) => match strapdown.on_imu(&convert::imu_from_msg(&s)) {
+                    Ok(state) => {
+                        epoch += 1;
+                        ins_pub.send_quiet(convert::ins_to_msg(&state))?;
+                        if is_published(epoch, decimation) {
+                            let sol = solution_for(&strapdown, &state);
+                            sol_pub.send_quiet(convert::solution_to_msg(&sol, state.phase))?;
+                        }
+                        sent = true;
+                        if epoch % 16 == 0 {
+                            ins_pub.notify()?;
+                            sol_pub.notify()?;
+                        }
+                        Ok(())
+                    }
+                    Err(e) => Err(e),
+                },
+                Ev::Gps(f) => strapdown.on_gps(&convert::gps_from_msg(&f)),
+                Ev::Baro(b) => strapdown.on_baro(&convert::baro_from_msg(&b)),
+                Ev::Mag(x) => strapdown.on_mag(&convert::mag_from_msg(&x)),
+            };
+            if let Err(e) = result {
+                refused += 1;
+                if refused <= 20 {
+                    tracing::warn!("{}: input refused: {e}", args.name);
+                }
+            }
+        }
+        if sent {
+            ins_pub.notify()?;
+            sol_pub.notify()?;
+        }
+        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+    })?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let last = strapdown.stats.imu_samples;
+    ins_pub.send(m::InsState::marker(i64::MAX, 0, flags::END))?;
+    sol_pub.send(m::NavSolution::marker(i64::MAX, 0, flags::END))?;
+    tracing::info!("{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}", args.name, merger.duplicates());
+    // nothing more to read: let go of the inputs, then wait for our subscribers
+    drop(listeners);
+    drop((imu, gps, baro, mag, ekf));
+    linger(&[&ins_pub, &sol_pub], Duration::from_secs(30))?;
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    strapnav_service::main("strapdown", run)
+}

@@ -1,0 +1,123 @@
+//! The supervisor process: the core's mode machine over the strapdown's states, the GPS stream
+//! and the filter's outputs (in event-time order in `--fast` replay), publishing every
+//! transition with its reason; and, once a second, iceoryx2's view of which processes of the
+//! run are alive (a dead one is reported on `sys/health` and its resources are cleaned up).
+
+use core::time::Duration;
+use std::collections::BTreeMap;
+use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
+use strapnav_msgs::{self as m, Message, flags};
+use strapnav_nav::supervisor::Supervisor;
+use strapnav_node::convert;
+use strapnav_node::lifecycle::{Outlet, handshake, linger};
+use strapnav_node::{Merger, Sensor};
+
+#[derive(Debug, Clone, Copy)]
+enum Ev {
+    Ins(m::InsState),
+    Gps(m::GpsFix),
+    Ekf(m::EkfOutput),
+}
+
+fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> Result<(), strapnav_bus::BusError> {
+    if let Some(s) = sub {
+        s.drain(|msg| {
+            if msg.is_end() {
+                merger.end(k);
+            } else if msg.flags() & flags::HEARTBEAT != 0 {
+                merger.heartbeat(k, msg.t_ns());
+            } else {
+                merger.push(k, msg.t_ns(), wrap(msg));
+            }
+        })?;
+    }
+    Ok(())
+}
+
+fn name_bytes(s: &str) -> [u8; 32] {
+    let mut b = [0u8; 32];
+    for (d, c) in b.iter_mut().zip(s.bytes()) {
+        *d = c;
+    }
+    b
+}
+
+pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    let bus = Bus::open(&spec.bus_config(), &args.name)?;
+    let ins: Option<Sub<m::InsState>> = Some(bus.subscriber()?);
+    let gps: Option<Sub<m::GpsFix>> = spec.sources.contains_key(&Sensor::Gps).then(|| bus.subscriber()).transpose()?;
+    // the filter's outputs: after GPS at equal time (they answer it)
+    let ekf: Option<Sub<m::EkfOutput>> = Some(bus.subscriber()?);
+    let mut mode_pub: Pub<m::ModeChange> = bus.publisher(spec.expected(m::topics::MODE))?;
+    let mut health_pub: Pub<m::Health> = bus.publisher(0)?;
+
+    let mut merger: Merger<Ev> = Merger::new(3);
+    if gps.is_none() {
+        merger.end(1);
+    }
+    let mut sup = Supervisor::new(&spec.nav);
+    let fast = spec.timing.fast;
+    let mut listeners = Vec::new();
+    listeners.extend(ins.as_ref().map(|s| s.listener()));
+    listeners.extend(gps.as_ref().map(|s| s.listener()));
+    listeners.extend(ekf.as_ref().map(|s| s.listener()));
+    let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
+        feed(&ins, merger, 0, Ev::Ins)?;
+        feed(&gps, merger, 1, Ev::Gps)?;
+        feed(&ekf, merger, 2, Ev::Ekf)
+    };
+    let mut outlets: [&mut dyn Outlet; 1] = [&mut mode_pub];
+    if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
+        return Ok(());
+    }
+
+    let mut alive: BTreeMap<i32, String> = BTreeMap::new();
+    let mut last_t = i64::MIN;
+    let mut last_sweep = std::time::Instant::now();
+    event_loop(&listeners, Duration::from_millis(100), Some(Duration::from_secs(1)), || {
+        drain(&mut merger)?;
+        loop {
+            let next = if fast { merger.pop() } else { merger.pop_forced() };
+            let Some((_, t, ev)) = next else { break };
+            last_t = t;
+            match ev {
+                Ev::Ins(s) => sup.on_ins(&convert::ins_from_msg(&s)),
+                Ev::Gps(f) => sup.on_gps(&convert::gps_from_msg(&f)),
+                Ev::Ekf(o) => {
+                    if !o.is_marker() {
+                        sup.on_ekf(&convert::ekf_from_msg(&o));
+                    }
+                }
+            }
+            for c in sup.take_changes() {
+                tracing::info!("{}: {:?} at {:.2} s: {}", args.name, c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
+                mode_pub.send(convert::mode_to_msg(&c))?;
+            }
+        }
+        if last_sweep.elapsed() >= Duration::from_secs(1) {
+            last_sweep = std::time::Instant::now();
+            for n in bus.sweep_dead_nodes() {
+                let known = alive.contains_key(&n.pid);
+                if n.alive && !known {
+                    alive.insert(n.pid, n.name.clone());
+                } else if !n.alive && known {
+                    alive.remove(&n.pid);
+                    tracing::warn!("{}: process {} (pid {}) died; its resources were cleaned up", args.name, n.name, n.pid);
+                    health_pub.send(m::Health { t_ns: last_t, event: 1, pid: n.pid as u32, node: name_bytes(&n.name), ..Default::default() })?;
+                }
+            }
+        }
+        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+    })?;
+    mode_pub.send(m::ModeChange::marker(i64::MAX, 0, flags::END))?;
+    health_pub.send(m::Health::marker(i64::MAX, 0, flags::END))?;
+    drop(listeners);
+    drop((ins, gps, ekf));
+    linger(&[&mode_pub], Duration::from_secs(30))?;
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    strapnav_service::main("supervisor", run)
+}

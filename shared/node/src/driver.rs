@@ -1,0 +1,150 @@
+//! A sensor driver: a [`Source`](crate::source::Source) feeding a publisher. `--fast`: as fast
+//! as the subscribers take it (lossless back-pressure), notifying every few samples; paced:
+//! each sample at its time × speed, with heartbeats while there is nothing to say. A restarted
+//! driver resumes after the last sample it checkpointed; consumers drop what they already had.
+
+use crate::lifecycle::{Outlet, handshake, linger};
+use crate::run::{RunSpec, Sensor};
+use crate::source::{self, Sample, SourceError};
+use core::time::Duration;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use strapnav_bus::{Bus, BusError, Flow, Pub, event_loop, termination_requested};
+use strapnav_msgs::{BaroSample, GpsFix, ImuSample, MagSample, Message, flags};
+
+#[derive(Debug, thiserror::Error)]
+pub enum DriverError {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    #[error("no source configured for the {0} stream")]
+    NoSource(&'static str),
+}
+
+/// Notify the subscribers every this many samples in `--fast` replay.
+const NOTIFY_EVERY: u64 = 16;
+/// Checkpoint the last published time every this many samples.
+const CHECKPOINT_EVERY: u64 = 1000;
+
+/// The file where a driver notes how far it got (for a restart).
+pub fn checkpoint_path(spec: &RunSpec, name: &str) -> PathBuf {
+    spec.out.dir.join(format!(".{name}.resume"))
+}
+
+fn read_checkpoint(path: &Path) -> Option<i64> {
+    std::fs::read_to_string(path).ok()?.trim().parse().ok()
+}
+
+fn write_checkpoint(path: &Path, t_ns: i64) {
+    let tmp = path.with_extension("tmp");
+    if std::fs::write(&tmp, t_ns.to_string()).is_ok() {
+        let _ = std::fs::rename(&tmp, path);
+    }
+}
+
+/// Run the driver of `sensor` as node `name`.
+pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError> {
+    let src = spec.sources.get(&sensor).ok_or(DriverError::NoSource(sensor.name()))?;
+    let source = source::open(sensor, src)?;
+    let bus = Bus::open(&spec.bus_config(), name)?;
+    match sensor {
+        Sensor::Imu => drive::<ImuSample>(spec, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None }),
+        Sensor::Gps => drive::<GpsFix>(spec, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None }),
+        Sensor::Baro => drive::<BaroSample>(spec, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None }),
+        Sensor::Mag => drive::<MagSample>(spec, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None }),
+    }
+}
+
+fn drive<M: Message>(
+    spec: &RunSpec,
+    name: &str,
+    bus: &Bus,
+    mut source: Box<dyn source::Source>,
+    extract: fn(Sample) -> Option<M>,
+) -> Result<(), DriverError> {
+    let mut publisher: Pub<M> = bus.publisher(spec.expected(M::TOPIC))?;
+    if !handshake(&[], &mut [&mut publisher as &mut dyn Outlet], || Ok(()))? {
+        return Ok(());
+    }
+    let checkpoint = checkpoint_path(spec, name);
+    let resume_after = read_checkpoint(&checkpoint);
+    if let Some(t) = resume_after {
+        tracing::info!("{name}: resuming after t = {:.3} s", t as f64 / 1e9);
+    }
+    let mut next = move || -> Result<Option<M>, DriverError> {
+        while let Some(s) = source.next_sample()? {
+            if let Some(m) = extract(s) {
+                if resume_after.is_none_or(|r| m.t_ns() > r) {
+                    return Ok(Some(m));
+                }
+            }
+        }
+        Ok(None)
+    };
+    let mut count = 0u64;
+    let mut last_t = i64::MIN;
+    if spec.timing.fast {
+        while let Some(m) = next()? {
+            publisher.send_quiet(m)?;
+            count += 1;
+            last_t = m.t_ns();
+            if count % NOTIFY_EVERY == 0 {
+                publisher.notify()?;
+                if termination_requested() {
+                    return Ok(());
+                }
+            }
+            if count % CHECKPOINT_EVERY == 0 {
+                write_checkpoint(&checkpoint, last_t);
+            }
+        }
+    } else {
+        // paced: sample t goes out at wall time start + (t − t0) / speed
+        let speed = spec.timing.speed.max(1e-6);
+        let heartbeat_ns = (spec.timing.heartbeat_s * 1e9) as i64;
+        let mut pending = next()?;
+        let t0 = pending.map(|m| m.t_ns()).unwrap_or(0);
+        let start = Instant::now();
+        let mut last_sent_event = t0;
+        let mut failed = None;
+        let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(1)), || {
+            let now = t0 + (start.elapsed().as_secs_f64() * speed * 1e9) as i64;
+            while let Some(m) = pending.filter(|m| m.t_ns() <= now) {
+                publisher.send(m)?;
+                count += 1;
+                last_t = m.t_ns();
+                last_sent_event = now;
+                if count % CHECKPOINT_EVERY == 0 {
+                    write_checkpoint(&checkpoint, last_t);
+                }
+                pending = match next() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        failed = Some(e);
+                        return Ok(Flow::Stop);
+                    }
+                };
+            }
+            if pending.is_none() {
+                return Ok(Flow::Stop);
+            }
+            if now - last_sent_event >= heartbeat_ns && now > last_t {
+                publisher.send(M::marker(now, 0, flags::HEARTBEAT))?;
+                last_sent_event = now;
+            }
+            Ok(Flow::Continue)
+        })?;
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if exit == strapnav_bus::Exit::Terminated {
+            return Ok(());
+        }
+    }
+    publisher.send(M::marker(last_t, 0, flags::END))?;
+    write_checkpoint(&checkpoint, i64::MAX);
+    tracing::info!("{name}: {count} samples sent");
+    linger(&[&publisher], Duration::from_secs(30))?;
+    Ok(())
+}

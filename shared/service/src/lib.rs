@@ -1,0 +1,42 @@
+//! What every strapnav process binary shares: `--run FILE --name NAME`, logging to stderr
+//! (`RUST_LOG`), and a `main` that turns `run`'s error into one line and a failure exit code.
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The arguments of every process of a run (the launcher passes them).
+#[derive(Debug, Clone, Parser)]
+pub struct Args {
+    /// The run file written by `strapnav run`.
+    #[arg(long)]
+    pub run: PathBuf,
+    /// This process's name in the launch profile (its node name on the bus).
+    #[arg(long)]
+    pub name: String,
+}
+
+impl Args {
+    pub fn spec(&self) -> anyhow::Result<strapnav_node::RunSpec> {
+        Ok(strapnav_node::RunSpec::load(&self.run)?)
+    }
+}
+
+/// Parse the arguments, set up logging, run, report.
+pub fn main(what: &str, run: fn(&Args) -> anyhow::Result<()>) -> ExitCode {
+    let args = Args::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("strapnav-{what} ({}): error: {e:#}", args.name);
+            ExitCode::FAILURE
+        }
+    }
+}
