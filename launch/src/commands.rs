@@ -78,7 +78,7 @@ pub fn dataset_date(ds: &strapnav_io::Dataset) -> strapnav_earth::magnetic::Civi
     ds.meta.date.unwrap_or_else(today)
 }
 
-fn today() -> strapnav_earth::magnetic::CivilDate {
+pub fn today() -> strapnav_earth::magnetic::CivilDate {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     // civil-from-days (Howard Hinnant's algorithm)
     let z = (secs / 86_400) as i64 + 719_468;
@@ -150,4 +150,23 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
 fn count_lines(path: &Path) -> u64 {
     use std::io::BufRead;
     std::fs::File::open(path).map(|f| std::io::BufReader::new(f).split(b'\n').count() as u64).unwrap_or(0)
+}
+
+/// `strapnav run`: the distributed service, then the accuracy table when there is a reference.
+pub fn run(o: crate::run::RunOptions) -> Result<()> {
+    if !(o.speed > 0.0 && o.speed.is_finite()) {
+        anyhow::bail!("--speed {} must be a positive number", o.speed);
+    }
+    let started = std::time::Instant::now();
+    let outcome = crate::run::run(&o)?;
+    println!("run finished in {:.1} s; output in {}", started.elapsed().as_secs_f64(), outcome.out.display());
+    if let Some(reference) = outcome.reference {
+        if let Ok(input) = EvalInput::load(&reference, &outcome.solution) {
+            match evaluate(&input) {
+                Ok((report, _)) => print!("{}", report.table()),
+                Err(e) => println!("no accuracy table: {e}"),
+            }
+        }
+    }
+    Ok(())
 }

@@ -1,7 +1,10 @@
 //! `strapnav`: the one command of the project (see the README).
 
 mod commands;
+mod echo;
+mod profile;
 mod progress;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -45,6 +48,38 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Run the distributed service: every process a launch profile names, over iceoryx2.
+    Run {
+        /// Launch profile (launch/paper.toml, launch/replay.toml, or your own).
+        profile: PathBuf,
+        /// Dataset for the profile's replay sources.
+        #[arg(long)]
+        dataset: Option<PathBuf>,
+        /// Output directory (solution.csv, messages.log, run.toml, one log per process).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replay as fast as the pipeline can go (lossless, deterministic).
+        #[arg(long, conflicts_with = "speed")]
+        fast: bool,
+        /// Pace the sources at X times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Override a key: `nav.…` for the navigation configuration, others into the profile
+        /// (e.g. `sources.gps.kind=dataset`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Print a live topic of a running run.
+    Echo {
+        /// imu, gps, baro, mag, ins, ekf, solution, mode or health.
+        topic: String,
+        /// The run's run.toml (written in its output directory).
+        #[arg(long)]
+        run: PathBuf,
+        /// Stop after this many messages.
+        #[arg(long)]
+        count: Option<u64>,
+    },
     /// Compare a solution with a dataset's truth (or its GPS) and print the paper's table.
     Eval {
         /// Dataset directory.
@@ -75,6 +110,10 @@ fn main() -> ExitCode {
         Command::Solve { dataset, out, filter, config, sets } => {
             commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets)
         }
+        Command::Run { profile, dataset, out, fast, speed, sets } => {
+            commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets })
+        }
+        Command::Echo { topic, run, count } => echo::echo(&topic, &run, count),
         Command::Eval { dataset, solution, json, plots } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
         }

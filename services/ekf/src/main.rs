@@ -98,6 +98,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         }
         // everything up to the low watermark is done (in live mode: whatever arrived)
         let progress = if fast { merger.low_watermark() } else { i64::MAX - 1 };
+        tracing::debug!("{}: progress {progress}, next {:?}, finished {}", args.name, merger.peek_time(), merger.finished());
         if progress > progress_sent {
             out.send_quiet(m::EkfOutput { progress_ns: progress, ..m::EkfOutput::marker(progress.min(i64::MAX - 1), 0, flags::HEARTBEAT) })?;
             progress_sent = progress;

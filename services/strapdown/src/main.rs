@@ -61,6 +61,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut ekf_progress = i64::MIN;
     let mut epoch = 0u64;
     let mut refused = 0u64;
+    let mut heartbeat_sent = i64::MIN;
 
     let mut listeners = vec![ekf.listener()];
     listeners.extend(imu.as_ref().map(|s| s.listener()));
@@ -105,7 +106,15 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             // fast: in event-time order, IMU t only once the filter is done through t − D
             let next = if fast {
                 match merger.peek_time() {
-                    Some((t, 0)) if ekf_progress < t.saturating_sub(delay_ns) => None,
+                    Some((t, 0)) if ekf_progress < t.saturating_sub(delay_ns) => {
+                        // tell the filter there is no INS state before t: it may then finish
+                        // everything up to t − D (and so say)
+                        if heartbeat_sent < t - 1 && merger.low_watermark() >= t {
+                            ins_pub.send(m::InsState::marker(t - 1, 0, flags::HEARTBEAT))?;
+                            heartbeat_sent = t - 1;
+                        }
+                        None
+                    }
                     Some(_) => merger.pop(),
                     None => None,
                 }

@@ -247,6 +247,7 @@ impl<M: Message> Pub<M> {
     /// (then every later sample reaches them too).
     pub fn probe(&mut self, t_ns: i64) -> Result<bool, BusError> {
         let n = self.send(M::marker(t_ns, 0, flags::HELLO))?;
+        tracing::debug!("{}: handshake probe reached {n} of {} subscribers", M::TOPIC, self.expected);
         Ok(n >= self.expected)
     }
 

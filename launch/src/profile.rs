@@ -1,0 +1,158 @@
+//! Launch profiles: which processes run, where each sensor stream comes from, the navigation
+//! configuration, and each process's restart policy.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use strapnav_node::{Sensor, SourceSpec};
+
+/// When a process that exits is started again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Restart {
+    Never,
+    OnFailure,
+}
+
+/// `[[process]]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Process {
+    /// Node name on the bus (unique in the profile).
+    pub name: String,
+    /// Executable, found next to `strapnav` (e.g. `strapnav-imu`).
+    pub binary: String,
+    #[serde(default = "never")]
+    pub restart: Restart,
+    #[serde(default)]
+    pub max_restarts: u32,
+    #[serde(default = "default_delay")]
+    pub restart_delay_s: f64,
+}
+
+fn never() -> Restart {
+    Restart::Never
+}
+
+fn default_delay() -> f64 {
+    0.5
+}
+
+/// `[run]`
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// The day of the data (magnetic model); default: the dataset's date, or a simulated
+    /// scenario's, or today.
+    #[serde(default)]
+    pub date: Option<strapnav_earth::magnetic::CivilDate>,
+    /// Default output directory.
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+/// A whole profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    pub run: RunSection,
+    /// One source per sensor stream present.
+    pub sources: BTreeMap<Sensor, SourceSpec>,
+    /// Overrides of the navigation configuration (keys as in `strapnav solve --set`).
+    #[serde(default)]
+    pub nav: toml::Table,
+    #[serde(rename = "process")]
+    pub processes: Vec<Process>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+    #[error("--set {0:?}: expected KEY=VALUE")]
+    NotAnAssignment(String),
+}
+
+impl Profile {
+    /// Read `path`, apply the `--set` overrides (dotted keys into the profile; `nav.…` keys go
+    /// to the navigation configuration), and check it.
+    pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<String>), ProfileError> {
+        let invalid = |message: String| ProfileError::Invalid { path: path.into(), message };
+        let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Read { path: path.into(), source })?;
+        let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+        let mut nav_sets = Vec::new();
+        for a in sets {
+            let (key, value) = a.split_once('=').ok_or_else(|| ProfileError::NotAnAssignment(a.clone()))?;
+            let (key, value) = (key.trim(), value.trim());
+            if let Some(k) = key.strip_prefix("nav.") {
+                nav_sets.push(format!("{k}={value}"));
+                continue;
+            }
+            let v = parse_literal(value).map_err(|m| invalid(format!("--set {key}={value}: {m}")))?;
+            let parts: Vec<&str> = key.split('.').collect();
+            let mut node = &mut root;
+            for p in &parts[..parts.len() - 1] {
+                node = node
+                    .entry(p.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .ok_or_else(|| invalid(format!("--set {key}: {p} is not a table")))?;
+            }
+            node.insert(parts[parts.len() - 1].to_string(), v);
+        }
+        let profile: Profile = toml::Value::Table(root).try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+        profile.check().map_err(invalid)?;
+        // the profile's [nav] table first, then the command line's
+        let mut all: Vec<String> = flatten("", &profile.nav);
+        all.extend(nav_sets);
+        Ok((profile, all))
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.processes.is_empty() {
+            return Err("no [[process]]".into());
+        }
+        let mut names: Vec<&str> = self.processes.iter().map(|p| p.name.as_str()).collect();
+        names.sort();
+        if names.windows(2).any(|w| w[0] == w[1]) {
+            return Err("two processes share a name".into());
+        }
+        if !self.sources.contains_key(&Sensor::Imu) {
+            return Err("[sources.imu] is required".into());
+        }
+        Ok(())
+    }
+
+    pub fn has(&self, binary: &str) -> bool {
+        self.processes.iter().any(|p| p.binary == binary)
+    }
+}
+
+/// `a.b = v` assignments of a (nested) table.
+fn flatten(prefix: &str, t: &toml::Table) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(inner) => out.extend(flatten(&key, inner)),
+            other => out.push(format!("{key}={other}")),
+        }
+    }
+    out
+}
+
+fn parse_literal(value: &str) -> Result<toml::Value, String> {
+    let doc = format!("v = {value}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
+        Err(_) if !value.is_empty() && value.chars().all(|c| !c.is_whitespace() && c != '"' && c != '=') => {
+            Ok(toml::Value::String(value.to_string()))
+        }
+        Err(e) => Err(e.message().to_string()),
+    }
+}

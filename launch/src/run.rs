@@ -1,0 +1,314 @@
+//! `strapnav run`: start every process a launch profile names, watch them (restarting per
+//! policy), stop them (SIGTERM, then SIGKILL), reap them, remove the run's shared memory, and
+//! export the recorded log to `solution.csv`.
+
+use crate::profile::{Profile, Restart};
+use anyhow::{Context, Result, bail};
+use core::time::Duration;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Instant;
+use strapnav_bus::{BusConfig, Flow, event_loop};
+use strapnav_msgs::topics;
+use strapnav_node::run::{BusSection, OutSection, RunSpec, Timing};
+use strapnav_node::{Sensor, SourceSpec};
+
+/// Options of one run.
+pub struct RunOptions {
+    pub profile: PathBuf,
+    pub dataset: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    pub fast: bool,
+    pub speed: f64,
+    pub sets: Vec<String>,
+}
+
+/// What the run produced.
+pub struct RunOutcome {
+    pub out: PathBuf,
+    pub solution: PathBuf,
+    pub reference: Option<PathBuf>,
+}
+
+struct Running {
+    name: String,
+    binary: PathBuf,
+    child: Option<Child>,
+    restarts: u32,
+    restart_at: Option<Instant>,
+    finished: bool,
+}
+
+/// Where the process binaries are: next to this executable.
+fn binary_dir() -> Result<PathBuf> {
+    let exe = std::env::current_exe().context("cannot find the strapnav executable")?;
+    Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
+}
+
+fn unique_prefix() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    format!("sn{}x{}_", std::process::id(), nanos % 100_000)
+}
+
+/// Expected subscribers per topic, from the processes the profile runs.
+fn subscribers(p: &Profile) -> BTreeMap<String, usize> {
+    let n = |bins: &[&str]| bins.iter().filter(|b| p.has(b)).count();
+    let (sd, ekf, sup, rec) = ("strapnav-strapdown", "strapnav-ekf", "strapnav-supervisor", "strapnav-recorder");
+    let mut m = BTreeMap::new();
+    m.insert(topics::IMU.to_string(), n(&[sd, rec]));
+    m.insert(topics::GPS.to_string(), n(&[sd, ekf, sup, rec]));
+    m.insert(topics::BARO.to_string(), n(&[sd, ekf, rec]));
+    m.insert(topics::MAG.to_string(), n(&[sd, ekf, rec]));
+    m.insert(topics::INS.to_string(), n(&[ekf, sup, rec]));
+    m.insert(topics::EKF.to_string(), n(&[sd, sup, rec]));
+    m.insert(topics::SOLUTION.to_string(), n(&[rec]));
+    m.insert(topics::MODE.to_string(), n(&[rec]));
+    m
+}
+
+/// Check the sources exist before anything starts (one clear error instead of a dead driver).
+fn check_sources(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<()> {
+    for (s, spec) in sources {
+        match spec {
+            SourceSpec::Dataset { dir } => {
+                let ds = strapnav_io::Dataset::open(dir)?;
+                let file = format!("{}.csv", s.name());
+                if !ds.dir.join(&file).is_file() {
+                    bail!("{}: the {} source needs {file}", ds.dir.display(), s.name());
+                }
+            }
+            SourceSpec::Sim { scenario, .. } => {
+                strapnav_sim::Scenario::load(scenario)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn send_signal(child: &Child, sig: i32) {
+    if let Ok(pid) = i32::try_from(child.id()) {
+        // SAFETY: kill(2) on our own child's pid with a valid signal number has no memory effects
+        unsafe {
+            libc::kill(pid, sig);
+        }
+    }
+}
+
+/// SIGTERM everyone still running, wait up to `grace`, SIGKILL the rest, reap all.
+fn stop_all(procs: &mut [Running], grace: Duration) {
+    for p in procs.iter() {
+        if let Some(c) = &p.child {
+            send_signal(c, libc::SIGTERM);
+        }
+    }
+    let start = Instant::now();
+    loop {
+        let mut alive = 0;
+        for p in procs.iter_mut() {
+            if let Some(c) = &mut p.child {
+                match c.try_wait() {
+                    Ok(Some(_)) => p.child = None,
+                    _ => alive += 1,
+                }
+            }
+        }
+        if alive == 0 {
+            return;
+        }
+        if start.elapsed() > grace {
+            for p in procs.iter_mut() {
+                if let Some(c) = &mut p.child {
+                    tracing::warn!("{} did not stop on SIGTERM: SIGKILL", p.name);
+                    let _ = c.kill();
+                    let _ = c.wait();
+                    p.child = None;
+                }
+            }
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn spawn(binary: &Path, run_file: &Path, name: &str, out: &Path) -> Result<Child> {
+    let log = std::fs::File::options()
+        .create(true)
+        .append(true)
+        .open(out.join(format!("{name}.log")))
+        .with_context(|| format!("{}: cannot create the log of {name}", out.display()))?;
+    Command::new(binary)
+        .arg("--run")
+        .arg(run_file)
+        .arg("--name")
+        .arg(name)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()
+        .with_context(|| format!("cannot start {}", binary.display()))
+}
+
+/// Run a profile to its end.
+pub fn run(o: &RunOptions) -> Result<RunOutcome> {
+    let (mut profile, nav_sets) = Profile::load(&o.profile, &o.sets)?;
+    // --dataset points every replay source at one dataset
+    if let Some(d) = &o.dataset {
+        for spec in profile.sources.values_mut() {
+            if let SourceSpec::Dataset { dir } = spec {
+                *dir = d.clone();
+            }
+        }
+    }
+    for (s, spec) in &profile.sources {
+        if let SourceSpec::Dataset { dir } = spec {
+            if dir.as_os_str().is_empty() {
+                bail!("{}: the {} source has no dataset: give --dataset DIR", o.profile.display(), s.name());
+            }
+        }
+    }
+    check_sources(&profile.sources)?;
+    let nav = strapnav_nav::NavConfig::default().with_overrides(&nav_sets).with_context(|| format!("{}: [nav]", o.profile.display()))?;
+    let out = o.out.clone().or(profile.run.out.clone()).unwrap_or_else(|| PathBuf::from("out").join(&profile.run.name));
+    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+    for e in std::fs::read_dir(&out)?.flatten() {
+        let n = e.file_name().to_string_lossy().to_string();
+        if n.ends_with(".resume") || (n.ends_with(".log") && n != "messages.log") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    let out = out.canonicalize()?;
+    let bins = binary_dir()?;
+    let prefix = unique_prefix();
+    let bus = BusConfig { prefix: prefix.clone(), root: std::env::temp_dir().join("strapnav").join(&prefix), lossless: o.fast };
+    let date = match profile.run.date {
+        Some(d) => d,
+        None => default_date(&profile.sources)?,
+    };
+    let spec = RunSpec {
+        bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
+        timing: Timing { fast: o.fast, speed: o.speed, watermark_budget_ms: 0.0, heartbeat_s: 0.1 },
+        date,
+        sources: profile.sources.clone(),
+        subscribers: subscribers(&profile),
+        out: OutSection { dir: out.clone(), log: out.join("messages.log") },
+        nav,
+    };
+    let run_file = out.join("run.toml");
+    spec.save(&run_file)?;
+
+    // consumers first, drivers last (their handshake waits for the consumers anyway)
+    let mut order: Vec<_> = profile.processes.clone();
+    order.sort_by_key(|p| match p.binary.as_str() {
+        "strapnav-recorder" => 0,
+        "strapnav-strapdown" | "strapnav-ekf" | "strapnav-supervisor" => 1,
+        _ => 2,
+    });
+    let mut procs: Vec<Running> = Vec::new();
+    for p in &order {
+        let binary = bins.join(&p.binary);
+        if !binary.is_file() {
+            bail!("{}: process {:?} needs {} next to strapnav: build the workspace (cargo build --release)", o.profile.display(), p.name, binary.display());
+        }
+        procs.push(Running { name: p.name.clone(), binary, child: None, restarts: 0, restart_at: None, finished: false });
+    }
+    let result = supervise(&profile, &mut procs, &run_file, &out);
+    stop_all(&mut procs, Duration::from_secs(3));
+    // every process has exited: now the run's files can go
+    if let Err(e) = strapnav_bus::remove_run_files(&bus) {
+        tracing::warn!("cannot remove the run's shared memory: {e}");
+    }
+    result?;
+    let solution = out.join("solution.csv");
+    let summary = strapnav_node::log::export_solution(&spec.out.log, &solution)?;
+    if summary.corrupt > 0 || summary.truncated {
+        tracing::warn!("{}: {} corrupt frame(s), truncated: {}", spec.out.log.display(), summary.corrupt, summary.truncated);
+    }
+    println!("{}: {} rows, {} mode changes, from {} recorded messages", solution.display(), summary.rows, summary.mode_changes, summary.frames);
+    let reference = reference_dataset(&profile.sources, &out)?;
+    Ok(RunOutcome { out, solution, reference })
+}
+
+fn default_date(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<strapnav_earth::magnetic::CivilDate> {
+    for spec in sources.values() {
+        match spec {
+            SourceSpec::Dataset { dir } => {
+                if let Some(d) = strapnav_io::Dataset::open(dir)?.meta.date {
+                    return Ok(d);
+                }
+            }
+            SourceSpec::Sim { scenario, .. } => return Ok(strapnav_sim::Scenario::load(scenario)?.scenario.date),
+        }
+    }
+    Ok(crate::commands::today())
+}
+
+/// The dataset to evaluate against: the replayed one, or the simulated scenario written out.
+fn reference_dataset(sources: &BTreeMap<Sensor, SourceSpec>, out: &Path) -> Result<Option<PathBuf>> {
+    match sources.get(&Sensor::Imu) {
+        Some(SourceSpec::Dataset { dir }) => Ok(Some(dir.clone())),
+        Some(SourceSpec::Sim { scenario, seed }) => {
+            let dir = out.join("reference");
+            strapnav_sim::write_dataset(&strapnav_sim::Scenario::load(scenario)?, *seed, &dir, |_, _| {})?;
+            Ok(Some(dir))
+        }
+        None => Ok(None),
+    }
+}
+
+/// Start everyone, then watch: restart per policy, stop on a failure beyond it, end when all
+/// have exited cleanly or on SIGINT/SIGTERM.
+fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Path) -> Result<()> {
+    for p in procs.iter_mut() {
+        p.child = Some(spawn(&p.binary, run_file, &p.name, out)?);
+    }
+    let policy: BTreeMap<&str, &crate::profile::Process> = profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
+    let mut failure: Option<anyhow::Error> = None;
+    let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(50)), || {
+        for p in procs.iter_mut() {
+            if let Some(at) = p.restart_at {
+                if Instant::now() >= at {
+                    p.restart_at = None;
+                    match spawn(&p.binary, run_file, &p.name, out) {
+                        Ok(c) => {
+                            tracing::warn!("restarted {} (restart {})", p.name, p.restarts);
+                            p.child = Some(c);
+                        }
+                        Err(e) => {
+                            failure = Some(e);
+                            return Ok(Flow::Stop);
+                        }
+                    }
+                }
+            }
+            let Some(c) = &mut p.child else { continue };
+            let Ok(Some(status)) = c.try_wait() else { continue };
+            p.child = None;
+            if status.success() {
+                p.finished = true;
+                continue;
+            }
+            let pol = policy.get(p.name.as_str());
+            let can_restart = pol.is_some_and(|q| q.restart == Restart::OnFailure && p.restarts < q.max_restarts);
+            if can_restart {
+                p.restarts += 1;
+                let delay = pol.map(|q| q.restart_delay_s).unwrap_or(0.5);
+                tracing::warn!("{} exited ({status}); restarting in {delay} s", p.name);
+                p.restart_at = Some(Instant::now() + Duration::from_secs_f64(delay.max(0.0)));
+            } else {
+                let tail = std::fs::read_to_string(out.join(format!("{}.log", p.name))).unwrap_or_default();
+                let last = tail.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
+                failure = Some(anyhow::anyhow!("process {} failed ({status}): {last}", p.name));
+                return Ok(Flow::Stop);
+            }
+        }
+        Ok(if procs.iter().all(|p| p.finished) { Flow::Stop } else { Flow::Continue })
+    })?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    if exit == strapnav_bus::Exit::Terminated {
+        tracing::info!("termination requested: stopping the run");
+    }
+    Ok(())
+}
