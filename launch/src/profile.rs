@@ -105,7 +105,8 @@ impl Profile {
             }
             node.insert(parts[parts.len() - 1].to_string(), v);
         }
-        let profile: Profile = toml::Value::Table(root).try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+        let profile: Profile =
+            toml::Value::Table(root).try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
         profile.check().map_err(invalid)?;
         // the profile's [nav] table first, then the command line's
         let mut all: Vec<String> = flatten("", &profile.nav);

@@ -47,7 +47,8 @@ fn binary_dir() -> Result<PathBuf> {
 }
 
 fn unique_prefix() -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    let nanos =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
     format!("sn{}x{}_", std::process::id(), nanos % 100_000)
 }
 
@@ -168,7 +169,9 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     check_sources(&profile.sources)?;
-    let nav = strapnav_nav::NavConfig::default().with_overrides(&nav_sets).with_context(|| format!("{}: [nav]", o.profile.display()))?;
+    let nav = strapnav_nav::NavConfig::default()
+        .with_overrides(&nav_sets)
+        .with_context(|| format!("{}: [nav]", o.profile.display()))?;
     let out = o.out.clone().or(profile.run.out.clone()).unwrap_or_else(|| PathBuf::from("out").join(&profile.run.name));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
     for e in std::fs::read_dir(&out)?.flatten() {
@@ -180,7 +183,11 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let out = out.canonicalize()?;
     let bins = binary_dir()?;
     let prefix = unique_prefix();
-    let bus = BusConfig { prefix: prefix.clone(), root: std::env::temp_dir().join("strapnav").join(&prefix), lossless: o.fast };
+    let bus = BusConfig {
+        prefix: prefix.clone(),
+        root: std::env::temp_dir().join("strapnav").join(&prefix),
+        lossless: o.fast,
+    };
     let date = match profile.run.date {
         Some(d) => d,
         None => default_date(&profile.sources)?,
@@ -208,9 +215,21 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     for p in &order {
         let binary = bins.join(&p.binary);
         if !binary.is_file() {
-            bail!("{}: process {:?} needs {} next to strapnav: build the workspace (cargo build --release)", o.profile.display(), p.name, binary.display());
+            bail!(
+                "{}: process {:?} needs {} next to strapnav: build the workspace (cargo build --release)",
+                o.profile.display(),
+                p.name,
+                binary.display()
+            );
         }
-        procs.push(Running { name: p.name.clone(), binary, child: None, restarts: 0, restart_at: None, finished: false });
+        procs.push(Running {
+            name: p.name.clone(),
+            binary,
+            child: None,
+            restarts: 0,
+            restart_at: None,
+            finished: false,
+        });
     }
     let result = supervise(&profile, &mut procs, &run_file, &out);
     stop_all(&mut procs, Duration::from_secs(3));
@@ -222,9 +241,20 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let solution = out.join("solution.csv");
     let summary = strapnav_node::log::export_solution(&spec.out.log, &solution)?;
     if summary.corrupt > 0 || summary.truncated {
-        tracing::warn!("{}: {} corrupt frame(s), truncated: {}", spec.out.log.display(), summary.corrupt, summary.truncated);
+        tracing::warn!(
+            "{}: {} corrupt frame(s), truncated: {}",
+            spec.out.log.display(),
+            summary.corrupt,
+            summary.truncated
+        );
     }
-    println!("{}: {} rows, {} mode changes, from {} recorded messages", solution.display(), summary.rows, summary.mode_changes, summary.frames);
+    println!(
+        "{}: {} rows, {} mode changes, from {} recorded messages",
+        solution.display(),
+        summary.rows,
+        summary.mode_changes,
+        summary.frames
+    );
     let reference = reference_dataset(&profile.sources, &out)?;
     Ok(RunOutcome { out, solution, reference })
 }
@@ -262,7 +292,8 @@ fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Pa
     for p in procs.iter_mut() {
         p.child = Some(spawn(&p.binary, run_file, &p.name, out)?);
     }
-    let policy: BTreeMap<&str, &crate::profile::Process> = profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
+    let policy: BTreeMap<&str, &crate::profile::Process> =
+        profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
     let mut failure: Option<anyhow::Error> = None;
     let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(50)), || {
         for p in procs.iter_mut() {

@@ -18,7 +18,12 @@ enum Ev {
     Mag(m::MagSample),
 }
 
-fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> Result<(), strapnav_bus::BusError> {
+fn feed<M: Message>(
+    sub: &Option<Sub<M>>,
+    merger: &mut Merger<Ev>,
+    k: usize,
+    wrap: fn(M) -> Ev,
+) -> Result<(), strapnav_bus::BusError> {
     if let Some(s) = sub {
         s.drain(|msg| {
             if msg.is_end() {
@@ -51,7 +56,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut ekf = Ekf::new(&spec.nav, spec.date);
     let fast = spec.timing.fast;
+    let ack = out.ack_listener();
     let mut listeners = Vec::new();
+    listeners.extend(ack.as_deref());
     listeners.extend(ins.as_ref().map(|s| s.listener()));
     listeners.extend(gps.as_ref().map(|s| s.listener()));
     listeners.extend(baro.as_ref().map(|s| s.listener()));
@@ -73,6 +80,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     event_loop(&listeners, Duration::from_millis(100), None, || {
         drain(&mut merger)?;
         loop {
+            // flow control: one event gives at most a few outputs
+            if fast && !out.has_credit(8) {
+                break;
+            }
             let next = if fast { merger.pop() } else { merger.pop_forced() };
             let Some((_, t, ev)) = next else { break };
             let r = match ev {
@@ -98,9 +109,17 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         }
         // everything up to the low watermark is done (in live mode: whatever arrived)
         let progress = if fast { merger.low_watermark() } else { i64::MAX - 1 };
-        tracing::debug!("{}: progress {progress}, next {:?}, finished {}", args.name, merger.peek_time(), merger.finished());
+        tracing::debug!(
+            "{}: progress {progress}, next {:?}, finished {}",
+            args.name,
+            merger.peek_time(),
+            merger.finished()
+        );
         if progress > progress_sent {
-            out.send_quiet(m::EkfOutput { progress_ns: progress, ..m::EkfOutput::marker(progress.min(i64::MAX - 1), 0, flags::HEARTBEAT) })?;
+            out.send_quiet(m::EkfOutput {
+                progress_ns: progress,
+                ..m::EkfOutput::marker(progress.min(i64::MAX - 1), 0, flags::HEARTBEAT)
+            })?;
             progress_sent = progress;
         }
         out.notify()?;

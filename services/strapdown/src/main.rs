@@ -63,7 +63,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut refused = 0u64;
     let mut heartbeat_sent = i64::MIN;
 
+    let ack_ins = ins_pub.ack_listener();
+    let ack_sol = sol_pub.ack_listener();
     let mut listeners = vec![ekf.listener()];
+    listeners.extend(ack_ins.as_deref());
+    listeners.extend(ack_sol.as_deref());
     listeners.extend(imu.as_ref().map(|s| s.listener()));
     listeners.extend(gps.as_ref().map(|s| s.listener()));
     listeners.extend(baro.as_ref().map(|s| s.listener()));
@@ -115,6 +119,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                         }
                         None
                     }
+                    // flow control: an epoch sends one INS state and at most one solution
+                    Some((_, 0)) if !(ins_pub.has_credit(1) && sol_pub.has_credit(1)) => None,
                     Some(_) => merger.pop(),
                     None => None,
                 }
@@ -163,7 +169,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let last = strapdown.stats.imu_samples;
     ins_pub.send(m::InsState::marker(i64::MAX, 0, flags::END))?;
     sol_pub.send(m::NavSolution::marker(i64::MAX, 0, flags::END))?;
-    tracing::info!("{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}", args.name, merger.duplicates());
+    tracing::info!(
+        "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}",
+        args.name,
+        merger.duplicates()
+    );
     // nothing more to read: let go of the inputs, then wait for our subscribers
     drop(listeners);
     drop((imu, gps, baro, mag, ekf));

@@ -19,7 +19,12 @@ enum Ev {
     Ekf(m::EkfOutput),
 }
 
-fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> Result<(), strapnav_bus::BusError> {
+fn feed<M: Message>(
+    sub: &Option<Sub<M>>,
+    merger: &mut Merger<Ev>,
+    k: usize,
+    wrap: fn(M) -> Ev,
+) -> Result<(), strapnav_bus::BusError> {
     if let Some(s) = sub {
         s.drain(|msg| {
             if msg.is_end() {
@@ -58,7 +63,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut sup = Supervisor::new(&spec.nav);
     let fast = spec.timing.fast;
+    let ack = mode_pub.ack_listener();
     let mut listeners = Vec::new();
+    listeners.extend(ack.as_deref());
     listeners.extend(ins.as_ref().map(|s| s.listener()));
     listeners.extend(gps.as_ref().map(|s| s.listener()));
     listeners.extend(ekf.as_ref().map(|s| s.listener()));
@@ -78,6 +85,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     event_loop(&listeners, Duration::from_millis(100), Some(Duration::from_secs(1)), || {
         drain(&mut merger)?;
         loop {
+            if fast && !mode_pub.has_credit(4) {
+                break;
+            }
             let next = if fast { merger.pop() } else { merger.pop_forced() };
             let Some((_, t, ev)) = next else { break };
             last_t = t;
@@ -103,8 +113,19 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     alive.insert(n.pid, n.name.clone());
                 } else if !n.alive && known {
                     alive.remove(&n.pid);
-                    tracing::warn!("{}: process {} (pid {}) died; its resources were cleaned up", args.name, n.name, n.pid);
-                    health_pub.send(m::Health { t_ns: last_t, event: 1, pid: n.pid as u32, node: name_bytes(&n.name), ..Default::default() })?;
+                    tracing::warn!(
+                        "{}: process {} (pid {}) died; its resources were cleaned up",
+                        args.name,
+                        n.name,
+                        n.pid
+                    );
+                    health_pub.send(m::Health {
+                        t_ns: last_t,
+                        event: 1,
+                        pid: n.pid as u32,
+                        node: name_bytes(&n.name),
+                        ..Default::default()
+                    })?;
                 }
             }
         }

@@ -22,10 +22,14 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::PortFactory as _;
-use iceoryx2::waitset::WaitSetRunResult;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use iceoryx2::waitset::WaitSetRunResult;
+use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
 use std::path::{Path as StdPath, PathBuf};
-use strapnav_msgs::{Message, flags};
+use std::rc::Rc;
+use std::time::Instant;
+use strapnav_msgs::{Ack, Message, flags, topics};
 
 /// Why a bus operation failed (iceoryx2's errors, named by what was being done).
 #[derive(Debug, thiserror::Error)]
@@ -59,12 +63,14 @@ pub struct BusConfig {
 impl BusConfig {
     fn iceoryx(&self) -> Result<Config, BusError> {
         let mut cfg = Config::default();
-        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).map_err(|e| BusError::Config(format!("prefix {:?}: {e:?}", self.prefix)))?;
+        cfg.global.prefix = FileName::new(self.prefix.as_bytes())
+            .map_err(|e| BusError::Config(format!("prefix {:?}: {e:?}", self.prefix)))?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
-        cfg.global.set_root_path(&Path::new(root.as_bytes()).map_err(|e| BusError::Config(format!("root {root:?}: {e:?}")))?);
+        cfg.global
+            .set_root_path(&Path::new(root.as_bytes()).map_err(|e| BusError::Config(format!("root {root:?}: {e:?}")))?);
         Ok(cfg)
     }
 }
@@ -87,6 +93,39 @@ pub struct Bus {
     node: Node<ipc::Service>,
     cfg: Config,
     lossless: bool,
+    acker: Rc<Acker>,
+}
+
+/// Sends this process's acknowledgements (one publisher for all its subscriptions).
+struct Acker {
+    node: u64,
+    publisher: RefCell<Option<(Publisher<ipc::Service, Ack, ()>, Notifier<ipc::Service>)>>,
+    seq: Cell<u64>,
+}
+
+impl Acker {
+    fn ack(&self, topic: &'static str, received: u64) {
+        if let Some((p, n)) = self.publisher.borrow().as_ref() {
+            let topic = topics::ALL.iter().position(|t| *t == topic).unwrap_or(u32::MAX as usize) as u32;
+            self.seq.set(self.seq.get() + 1);
+            let a = Ack { seq: self.seq.get(), topic, node: self.node, received, ..Default::default() };
+            if p.send_copy(a).is_ok() {
+                let _ = n.notify();
+            }
+        }
+    }
+}
+
+/// Messages a publisher may have in flight towards its slowest subscriber in lossless mode
+/// (half a subscriber's queue: the queue never fills, so nothing relies on blocking sends).
+pub const WINDOW: u64 = BUFFER as u64 / 2;
+/// A subscriber silent this long with messages outstanding is taken as gone.
+const ACK_STALE: core::time::Duration = core::time::Duration::from_secs(3);
+/// Sequence numbers: a publisher instance in the high bits, a counter in the low 40.
+const COUNTER_BITS: u32 = 40;
+
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// A node seen by [`Bus::sweep_dead_nodes`] or [`Bus::nodes`].
@@ -101,17 +140,94 @@ impl Bus {
     /// Join the run's bus as node `name`.
     pub fn open(bc: &BusConfig, name: &str) -> Result<Self, BusError> {
         let cfg = bc.iceoryx()?;
-        let node_name: NodeName = name.try_into().map_err(|e| BusError::Node { node: name.into(), message: format!("{e:?}") })?;
+        let node_name: NodeName =
+            name.try_into().map_err(|e| BusError::Node { node: name.into(), message: format!("{e:?}") })?;
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&cfg)
             .create::<ipc::Service>()
             .map_err(|e| BusError::Node { node: name.into(), message: format!("{e:?}") })?;
-        Ok(Self { node, cfg, lossless: bc.lossless })
+        let id = fnv(format!("{name}/{}", std::process::id()).as_bytes());
+        let bus = Self {
+            node,
+            cfg,
+            lossless: bc.lossless,
+            acker: Rc::new(Acker { node: id, publisher: RefCell::new(None), seq: Cell::new(0) }),
+        };
+        if bus.lossless {
+            let (pubsub, event) = bus.ack_service()?;
+            let p = pubsub
+                .publisher_builder()
+                .max_loaned_samples(2)
+                .backpressure_strategy(BackpressureStrategy::DiscardData)
+                .create()
+                .map_err(|e| topic_err(topics::ACK, "create the ack publisher")(format!("{e:?}")))?;
+            let n = event
+                .notifier_builder()
+                .default_event_id(EV_DATA)
+                .create()
+                .map_err(|e| topic_err(topics::ACK, "create the ack notifier")(format!("{e:?}")))?;
+            *bus.acker.publisher.borrow_mut() = Some((p, n));
+        }
+        Ok(bus)
     }
 
-    fn service<M: Message>(&self) -> Result<(PortFactory<ipc::Service, M, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {
-        let name: ServiceName = M::TOPIC.try_into().map_err(|e| BusError::Topic { topic: M::TOPIC, what: "name the service", message: format!("{e:?}") })?;
+    #[allow(clippy::type_complexity)]
+    fn ack_service(
+        &self,
+    ) -> Result<
+        (PortFactory<ipc::Service, Ack, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>),
+        BusError,
+    > {
+        let name: ServiceName = topics::ACK.try_into().map_err(|e| BusError::Topic {
+            topic: topics::ACK,
+            what: "name the service",
+            message: format!("{e:?}"),
+        })?;
+        let pubsub = self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<Ack>()
+            .history_size(0)
+            .subscriber_max_buffer_size(256)
+            .subscriber_max_borrowed_samples(4)
+            .max_publishers(32)
+            .max_subscribers(32)
+            .max_nodes(32)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(|e| BusError::Topic {
+                topic: topics::ACK,
+                what: "open the ack service",
+                message: format!("{e:?}"),
+            })?;
+        let event = self
+            .node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(32)
+            .max_listeners(32)
+            .max_nodes(32)
+            .open_or_create()
+            .map_err(|e| BusError::Topic {
+                topic: topics::ACK,
+                what: "open the ack event service",
+                message: format!("{e:?}"),
+            })?;
+        Ok((pubsub, event))
+    }
+
+    fn service<M: Message>(
+        &self,
+    ) -> Result<
+        (PortFactory<ipc::Service, M, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>),
+        BusError,
+    > {
+        let name: ServiceName = M::TOPIC.try_into().map_err(|e| BusError::Topic {
+            topic: M::TOPIC,
+            what: "name the service",
+            message: format!("{e:?}"),
+        })?;
         let pubsub = self
             .node
             .service_builder(&name)
@@ -124,7 +240,11 @@ impl Bus {
             .max_nodes(MAX_NODES)
             .enable_safe_overflow(!self.lossless)
             .open_or_create()
-            .map_err(|e| BusError::Topic { topic: M::TOPIC, what: "open the publish-subscribe service", message: format!("{e:?}") })?;
+            .map_err(|e| BusError::Topic {
+                topic: M::TOPIC,
+                what: "open the publish-subscribe service",
+                message: format!("{e:?}"),
+            })?;
         // same name, event pattern: who sent what, and who died
         let event = self
             .node
@@ -135,14 +255,19 @@ impl Bus {
             .max_nodes(MAX_NODES)
             .notifier_dead_event(EV_NOTIFIER_DEAD)
             .open_or_create()
-            .map_err(|e| BusError::Topic { topic: M::TOPIC, what: "open the event service", message: format!("{e:?}") })?;
+            .map_err(|e| BusError::Topic {
+                topic: M::TOPIC,
+                what: "open the event service",
+                message: format!("{e:?}"),
+            })?;
         Ok((pubsub, event))
     }
 
     /// A publisher of `M` expecting `expected_subscribers` (for the handshake).
     pub fn publisher<M: Message>(&self, expected_subscribers: usize) -> Result<Pub<M>, BusError> {
         let (pubsub, event) = self.service::<M>()?;
-        let strategy = if self.lossless { BackpressureStrategy::RetryUntilDelivered } else { BackpressureStrategy::DiscardData };
+        let strategy =
+            if self.lossless { BackpressureStrategy::RetryUntilDelivered } else { BackpressureStrategy::DiscardData };
         let publisher = pubsub
             .publisher_builder()
             .max_loaned_samples(2)
@@ -154,7 +279,33 @@ impl Bus {
             .default_event_id(EV_DATA)
             .create()
             .map_err(|e| topic_err(M::TOPIC, "create the notifier")(format!("{e:?}")))?;
-        Ok(Pub { publisher, notifier, pubsub, seq: 0, expected: expected_subscribers })
+        let acks = if self.lossless {
+            let (ap, ae) = self.ack_service()?;
+            let sub = ap
+                .subscriber_builder()
+                .buffer_size(256)
+                .create()
+                .map_err(|e| topic_err(topics::ACK, "create the ack subscriber")(format!("{e:?}")))?;
+            let listener = ae
+                .listener_builder()
+                .create()
+                .map_err(|e| topic_err(topics::ACK, "create the ack listener")(format!("{e:?}")))?;
+            let _ = sub.receive();
+            Some(AckSub { sub, listener: Rc::new(listener), acked: HashMap::new() })
+        } else {
+            None
+        };
+        let instance = (u64::from(std::process::id()) & 0xff_ffff) << COUNTER_BITS;
+        Ok(Pub {
+            publisher,
+            notifier,
+            pubsub,
+            seq: instance,
+            instance,
+            expected: expected_subscribers,
+            acks,
+            budget: 0,
+        })
     }
 
     /// A subscriber of `M`.
@@ -165,9 +316,17 @@ impl Bus {
             .buffer_size(BUFFER)
             .create()
             .map_err(|e| topic_err(M::TOPIC, "create the subscriber")(format!("{e:?}")))?;
-        let listener =
-            event.listener_builder().create().map_err(|e| topic_err(M::TOPIC, "create the listener")(format!("{e:?}")))?;
-        let sub = Sub { subscriber, listener };
+        let listener = event
+            .listener_builder()
+            .create()
+            .map_err(|e| topic_err(M::TOPIC, "create the listener")(format!("{e:?}")))?;
+        let sub = Sub {
+            subscriber,
+            listener,
+            acker: Rc::clone(&self.acker),
+            lossless: self.lossless,
+            last_seq: Cell::new(None),
+        };
         // the first receive establishes this side of every connection (0.10)
         sub.receive_raw(|_| {})?;
         Ok(sub)
@@ -206,13 +365,26 @@ pub struct Pub<M: Message> {
     notifier: Notifier<ipc::Service>,
     pubsub: PortFactory<ipc::Service, M, ()>,
     seq: u64,
+    instance: u64,
     expected: usize,
+    acks: Option<AckSub>,
+    /// credit known without reading the acknowledgements again
+    budget: u64,
+}
+
+/// A publisher's view of its subscribers' acknowledgements.
+struct AckSub {
+    sub: Subscriber<ipc::Service, Ack, ()>,
+    listener: Rc<Listener<ipc::Service>>,
+    /// node → (counter received, when it said so)
+    acked: HashMap<u64, (u64, Instant)>,
 }
 
 impl<M: Message> Pub<M> {
     /// Send `m` (its `seq` replaced by this publisher's next) and notify; returns how many
     /// subscribers received it. Lossless runs block while a subscriber's queue is full.
     pub fn send(&mut self, mut m: M) -> Result<usize, BusError> {
+        self.budget = self.budget.saturating_sub(1);
         self.seq += 1;
         m.set_seq(self.seq);
         let n = self.publisher.send_copy(m).map_err(|e| topic_err(M::TOPIC, "send")(format!("{e:?}")))?;
@@ -223,6 +395,7 @@ impl<M: Message> Pub<M> {
     /// Send without notifying (batching in `--fast` replay: notify every few samples, the
     /// subscribers' deadlines cover a lost one).
     pub fn send_quiet(&mut self, mut m: M) -> Result<usize, BusError> {
+        self.budget = self.budget.saturating_sub(1);
         self.seq += 1;
         m.set_seq(self.seq);
         self.publisher.send_copy(m).map_err(|e| topic_err(M::TOPIC, "send")(format!("{e:?}")))
@@ -231,6 +404,72 @@ impl<M: Message> Pub<M> {
     /// Wake the subscribers.
     pub fn notify(&self) -> Result<(), BusError> {
         self.notifier.notify().map(|_| ()).map_err(|e| topic_err(M::TOPIC, "notify")(format!("{e:?}")))
+    }
+
+    /// How many more messages may go out now without any subscriber's queue filling (lossless
+    /// mode; unlimited otherwise). Reads the acknowledgements that arrived.
+    pub fn credit(&mut self) -> u64 {
+        let counter = self.seq - self.instance;
+        let Some(a) = &mut self.acks else { return u64::MAX };
+        let topic = topics::ALL.iter().position(|t| *t == M::TOPIC).unwrap_or(usize::MAX) as u32;
+        let instance = self.instance;
+        while let Ok(Some(s)) = a.sub.receive() {
+            if s.topic == topic && s.received >> COUNTER_BITS == instance >> COUNTER_BITS {
+                let c = s.received & ((1 << COUNTER_BITS) - 1);
+                let e = a.acked.entry(s.node).or_insert((0, Instant::now()));
+                if c >= e.0 {
+                    *e = (c, Instant::now());
+                }
+            }
+        }
+        let _ = a.listener.try_wait(|_| {});
+        // a subscriber silent for a long time while behind has gone away
+        a.acked.retain(|_, (c, at)| *c >= counter || at.elapsed() < ACK_STALE);
+        let mut slowest = a.acked.values().map(|(c, _)| *c).min().unwrap_or(0);
+        if a.acked.len() < self.expected {
+            // some expected subscriber has not acknowledged anything yet
+            slowest = 0;
+        }
+        WINDOW.saturating_sub(counter.saturating_sub(slowest))
+    }
+
+    /// True when `n` more messages may go out now (reads the acknowledgements only when the
+    /// credit known so far is used up).
+    pub fn has_credit(&mut self, n: u64) -> bool {
+        if self.budget >= n {
+            return true;
+        }
+        self.budget = self.credit();
+        self.budget >= n
+    }
+
+    /// Sleep until there is credit (or SIGINT/SIGTERM: `Ok(false)`), for a publisher with
+    /// nothing else to do meanwhile.
+    pub fn wait_for_credit(&mut self) -> Result<bool, BusError> {
+        if self.has_credit(1) {
+            return Ok(true);
+        }
+        let ws = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        let Some(listener) = self.acks.as_ref().map(|a| Rc::clone(&a.listener)) else { return Ok(true) };
+        let guard =
+            ws.attach_deadline(&*listener, Duration::from_millis(10)).map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        loop {
+            let r = ws
+                .wait_and_process_once(|_| CallbackProgression::Continue)
+                .map_err(|e| BusError::Loop(format!("{e:?}")))?;
+            if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+                return Ok(false);
+            }
+            let _ = &guard;
+            if self.has_credit(1) {
+                return Ok(true);
+            }
+        }
+    }
+
+    /// Wake-up handle of the acknowledgements (lossless mode).
+    pub fn ack_listener(&self) -> Option<Rc<Listener<ipc::Service>>> {
+        self.acks.as_ref().map(|a| Rc::clone(&a.listener))
     }
 
     /// Subscribers currently attached to the topic.
@@ -247,8 +486,19 @@ impl<M: Message> Pub<M> {
     /// (then every later sample reaches them too).
     pub fn probe(&mut self, t_ns: i64) -> Result<bool, BusError> {
         let n = self.send(M::marker(t_ns, 0, flags::HELLO))?;
-        tracing::debug!("{}: handshake probe reached {n} of {} subscribers", M::TOPIC, self.expected);
-        Ok(n >= self.expected)
+        // lossless: delivered is not enough (a subscriber's side of a fresh connection may not
+        // be set up yet and drop what it holds): wait until each has said it received a probe
+        self.credit();
+        let confirmed = match &self.acks {
+            Some(a) => a.acked.len(),
+            None => n,
+        };
+        tracing::debug!(
+            "{}: handshake probe reached {n}, confirmed by {confirmed}, of {} subscribers",
+            M::TOPIC,
+            self.expected
+        );
+        Ok(n >= self.expected && confirmed >= self.expected)
     }
 
     /// Probe every `period` until all expected subscribers are connected, sleeping in a WaitSet
@@ -291,14 +541,24 @@ impl<M: Message> Pub<M> {
 pub struct Sub<M: Message> {
     subscriber: Subscriber<ipc::Service, M, ()>,
     listener: Listener<ipc::Service>,
+    acker: Rc<Acker>,
+    lossless: bool,
+    last_seq: Cell<Option<u64>>,
 }
 
 impl<M: Message> Sub<M> {
     fn receive_raw(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
         let mut n = 0;
         while let Some(s) = self.subscriber.receive().map_err(|e| topic_err(M::TOPIC, "receive")(format!("{e:?}")))? {
+            self.last_seq.set(Some(s.seq()));
             f(*s);
             n += 1;
+        }
+        // lossless: tell the publisher how far we got (its flow control)
+        if n > 0 && self.lossless {
+            if let Some(seq) = self.last_seq.get() {
+                self.acker.ack(M::TOPIC, seq);
+            }
         }
         Ok(n)
     }

@@ -7,7 +7,11 @@ use strapnav_msgs::{ImuSample, Message, flags};
 #[test]
 fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
     let prefix = format!("snt{}_", std::process::id());
-    let bc = BusConfig { prefix: prefix.clone(), root: std::env::temp_dir().join("strapnav-test").join(&prefix), lossless: true };
+    let bc = BusConfig {
+        prefix: prefix.clone(),
+        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
+        lossless: true,
+    };
     let n = 20_000i64;
     let sender = {
         let bc = bc.clone();
@@ -17,6 +21,7 @@ fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
             assert!(p.handshake(Duration::from_millis(5)).unwrap());
             let mut recipients = Vec::new();
             for k in 1..=n {
+                assert!(p.wait_for_credit().unwrap());
                 recipients.push(p.send_quiet(ImuSample { t_ns: k, ..Default::default() }).unwrap());
                 if k % 16 == 0 {
                     p.notify().unwrap();
@@ -47,13 +52,22 @@ fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
     drop(bus);
     remove_run_files(&bc).unwrap();
     assert!(ended);
-    assert_eq!(got.len() as i64, n, "sends reaching nobody: {zero}; first gap: {:?}", got.windows(2).find(|w| w[1] != w[0] + 1));
+    assert_eq!(
+        got.len() as i64,
+        n,
+        "sends reaching nobody: {zero}; first gap: {:?}",
+        got.windows(2).find(|w| w[1] != w[0] + 1)
+    );
 }
 
 #[test]
 fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
     let prefix = format!("snu{}_", std::process::id());
-    let bc = BusConfig { prefix: prefix.clone(), root: std::env::temp_dir().join("strapnav-test").join(&prefix), lossless: true };
+    let bc = BusConfig {
+        prefix: prefix.clone(),
+        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
+        lossless: true,
+    };
     let n = 50_000i64;
     let consumer = |stall: bool| {
         let bc = bc.clone();
@@ -82,6 +96,7 @@ fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
     let mut p = bus.publisher::<ImuSample>(if two { 2 } else { 1 }).unwrap();
     assert!(p.handshake(Duration::from_millis(5)).unwrap());
     for k in 1..=n {
+        assert!(p.wait_for_credit().unwrap());
         p.send_quiet(ImuSample { t_ns: k, ..Default::default() }).unwrap();
         if k % 16 == 0 {
             p.notify().unwrap();
@@ -93,6 +108,13 @@ fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
     drop(bus);
     remove_run_files(&bc).unwrap();
     for (name, got) in [("fast", ga), ("stalling", gb)] {
-        assert_eq!(got.len() as i64, n, "{name}: first gap {:?}", got.windows(2).find(|w| w[1] != w[0] + 1));
+        assert_eq!(
+            got.len() as i64,
+            n,
+            "{name}: first gap {:?}, first {:?}, last {:?}",
+            got.windows(2).find(|w| w[1] != w[0] + 1),
+            got.first(),
+            got.last()
+        );
     }
 }

@@ -36,10 +36,14 @@ pub mod topics {
     pub const HEALTH: &str = "strapnav/sys/health";
     /// Every topic, in the recorder's topic-id order.
     pub const ALL: [&str; 9] = [IMU, GPS, BARO, MAG, INS, EKF, SOLUTION, MODE, HEALTH];
+    /// Flow control of lossless replay: subscribers say how far they have read (not recorded).
+    pub const ACK: &str = "strapnav/sys/ack";
 }
 
 /// What every message starts with.
-pub trait Message: Copy + Default + core::fmt::Debug + ZeroCopySend + Serialize + for<'de> Deserialize<'de> + 'static {
+pub trait Message:
+    Copy + Default + core::fmt::Debug + ZeroCopySend + Serialize + for<'de> Deserialize<'de> + 'static
+{
     /// Topic the message travels on.
     const TOPIC: &'static str;
     fn t_ns(&self) -> i64;
@@ -275,6 +279,23 @@ pub struct Health {
     pub node: [u8; 32],
 }
 message!(Health, topics::HEALTH);
+
+/// Flow control (`--fast` replay): a subscriber has received every message of `topic` up to
+/// the publisher's sequence number `received`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::Ack::v1")]
+#[repr(C)]
+pub struct Ack {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// Index of the topic in [`topics::ALL`].
+    pub topic: u32,
+    /// Identity of the subscribing node (a hash of its name and process id).
+    pub node: u64,
+    pub received: u64,
+}
+message!(Ack, topics::ACK);
 
 impl Health {
     pub fn node_name(&self) -> String {

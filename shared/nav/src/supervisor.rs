@@ -54,23 +54,23 @@ impl Supervisor {
     }
 
     fn gps_good(&self, t_ns: i64) -> bool {
-        self.last_good_fix_ns.is_some_and(|f| t_ns - f <= self.timeout_ns)
+        self.last_good_fix_ns.is_some_and(|f| t_ns - f < self.timeout_ns)
             && self.consecutive_rejections < self.rejections_for_outage
     }
 
-    /// Deadlines that passed before `t_ns`: GPS timeout, IMU silence.
+    /// Deadlines reached by `t_ns`: GPS timeout, IMU silence. A deadline counts at its instant,
+    /// so an event at exactly that time sees it (and the row of that time carries it, in the
+    /// in-process and the distributed pipeline alike).
     pub fn advance(&mut self, t_ns: i64) {
         if self.mode == Mode::Nav {
-            match self.last_good_fix_ns {
-                Some(f) if t_ns - f > self.timeout_ns => {
-                    self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout)
+            if let Some(f) = self.last_good_fix_ns {
+                if t_ns - f >= self.timeout_ns {
+                    self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout);
                 }
-                None => {}
-                _ => {}
             }
         }
         if let Some(last) = self.last_ins_ns {
-            if t_ns - last > self.stale_ns && self.mode != Mode::Fault && self.mode != Mode::Startup {
+            if t_ns - last >= self.stale_ns && self.mode != Mode::Fault && self.mode != Mode::Startup {
                 self.before_fault = Some(self.mode);
                 self.set(last + self.stale_ns, Mode::Fault, Reason::ImuStale);
             }

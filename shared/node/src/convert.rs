@@ -20,7 +20,12 @@ fn nan(x: Option<f64>) -> f64 {
 }
 
 pub fn imu_to_msg(s: &strapnav_nav::ImuSample) -> m::ImuSample {
-    m::ImuSample { t_ns: s.t_ns, gyro_rad_s: s.gyro_rad_s.into(), accel_m_s2: s.accel_m_s2.into(), ..Default::default() }
+    m::ImuSample {
+        t_ns: s.t_ns,
+        gyro_rad_s: s.gyro_rad_s.into(),
+        accel_m_s2: s.accel_m_s2.into(),
+        ..Default::default()
+    }
 }
 
 pub fn imu_from_msg(s: &m::ImuSample) -> strapnav_nav::ImuSample {
@@ -56,7 +61,12 @@ pub fn gps_from_msg(f: &m::GpsFix) -> strapnav_nav::GpsFix {
 }
 
 pub fn baro_to_msg(b: &strapnav_nav::BaroSample) -> m::BaroSample {
-    m::BaroSample { t_ns: b.t_ns, pressure_pa: b.pressure_pa, temperature_c: nan(b.temperature_c), ..Default::default() }
+    m::BaroSample {
+        t_ns: b.t_ns,
+        pressure_pa: b.pressure_pa,
+        temperature_c: nan(b.temperature_c),
+        ..Default::default()
+    }
 }
 
 pub fn baro_from_msg(b: &m::BaroSample) -> strapnav_nav::BaroSample {
@@ -144,7 +154,8 @@ pub fn ins_from_msg(s: &m::InsState) -> n::InsState {
 
 fn pack(c: &InsCorrection) -> [f64; 18] {
     let mut a = [0.0; 18];
-    for (k, v) in [c.d_pos_ned, c.d_vel_ned, c.d_att, c.d_gyro_bias, c.d_accel_bias, c.d_gyro_scale].iter().enumerate() {
+    for (k, v) in [c.d_pos_ned, c.d_vel_ned, c.d_att, c.d_gyro_bias, c.d_accel_bias, c.d_gyro_scale].iter().enumerate()
+    {
         a[3 * k..3 * k + 3].copy_from_slice(v.as_slice());
     }
     a
@@ -152,7 +163,14 @@ fn pack(c: &InsCorrection) -> [f64; 18] {
 
 fn unpack(a: &[f64; 18]) -> InsCorrection {
     let b = |k: usize| Vector3::new(a[3 * k], a[3 * k + 1], a[3 * k + 2]);
-    InsCorrection { d_pos_ned: b(0), d_vel_ned: b(1), d_att: b(2), d_gyro_bias: b(3), d_accel_bias: b(4), d_gyro_scale: b(5) }
+    InsCorrection {
+        d_pos_ned: b(0),
+        d_vel_ned: b(1),
+        d_att: b(2),
+        d_gyro_bias: b(3),
+        d_accel_bias: b(4),
+        d_gyro_scale: b(5),
+    }
 }
 
 pub fn ekf_to_msg(o: &n::EkfOutput, progress_ns: i64) -> m::EkfOutput {

@@ -49,10 +49,18 @@ pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError
     let source = source::open(sensor, src)?;
     let bus = Bus::open(&spec.bus_config(), name)?;
     match sensor {
-        Sensor::Imu => drive::<ImuSample>(spec, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None }),
-        Sensor::Gps => drive::<GpsFix>(spec, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None }),
-        Sensor::Baro => drive::<BaroSample>(spec, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None }),
-        Sensor::Mag => drive::<MagSample>(spec, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None }),
+        Sensor::Imu => {
+            drive::<ImuSample>(spec, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None })
+        }
+        Sensor::Gps => {
+            drive::<GpsFix>(spec, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None })
+        }
+        Sensor::Baro => {
+            drive::<BaroSample>(spec, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None })
+        }
+        Sensor::Mag => {
+            drive::<MagSample>(spec, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None })
+        }
     }
 }
 
@@ -86,6 +94,12 @@ fn drive<M: Message>(
     let mut last_t = i64::MIN;
     if spec.timing.fast {
         while let Some(m) = next()? {
+            if !publisher.has_credit(1) {
+                publisher.notify()?;
+                if !publisher.wait_for_credit()? {
+                    return Ok(());
+                }
+            }
             publisher.send_quiet(m)?;
             count += 1;
             last_t = m.t_ns();

@@ -25,7 +25,13 @@ impl<E> Merger<E> {
     pub fn new(n: usize) -> Self {
         Self {
             streams: (0..n)
-                .map(|_| Stream { queue: VecDeque::new(), watermark: i64::MIN, ended: false, dropped: false, duplicates: 0 })
+                .map(|_| Stream {
+                    queue: VecDeque::new(),
+                    watermark: i64::MIN,
+                    ended: false,
+                    dropped: false,
+                    duplicates: 0,
+                })
                 .collect(),
         }
     }

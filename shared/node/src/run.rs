@@ -50,7 +50,10 @@ impl Sensor {
 impl std::str::FromStr for Sensor {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Sensor::ALL.into_iter().find(|x| x.name() == s).ok_or_else(|| format!("{s:?} is not one of imu, gps, baro, mag"))
+        Sensor::ALL
+            .into_iter()
+            .find(|x| x.name() == s)
+            .ok_or_else(|| format!("{s:?} is not one of imu, gps, baro, mag"))
     }
 }
 
@@ -122,7 +125,11 @@ impl RunSpec {
     }
 
     pub fn bus_config(&self) -> strapnav_bus::BusConfig {
-        strapnav_bus::BusConfig { prefix: self.bus.prefix.clone(), root: self.bus.root.clone(), lossless: self.bus.lossless }
+        strapnav_bus::BusConfig {
+            prefix: self.bus.prefix.clone(),
+            root: self.bus.root.clone(),
+            lossless: self.bus.lossless,
+        }
     }
 
     /// Sensor streams present, in priority order.
@@ -135,4 +142,3 @@ impl RunSpec {
         self.subscribers.get(topic).copied().unwrap_or(0)
     }
 }
-
