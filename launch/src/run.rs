@@ -194,7 +194,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     };
     let spec = RunSpec {
         bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
-        timing: Timing { fast: o.fast, speed: o.speed, watermark_budget_ms: 0.0, heartbeat_s: 0.1 },
+        timing: Timing { fast: o.fast, speed: o.speed, watermark_budget_ms: 200.0, heartbeat_s: 0.1 },
         date,
         sources: profile.sources.clone(),
         subscribers: subscribers(&profile),
@@ -255,8 +255,24 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         summary.mode_changes,
         summary.frames
     );
+    for p in &procs {
+        report_warnings(&out.join(format!("{}.log", p.name)));
+    }
     let reference = reference_dataset(&profile.sources, &out)?;
     Ok(RunOutcome { out, solution, reference })
+}
+
+/// Repeat a process's warnings and errors on the terminal (the first few; the rest are in its log).
+fn report_warnings(log: &Path) {
+    const SHOWN: usize = 3;
+    let Ok(text) = std::fs::read_to_string(log) else { return };
+    let lines: Vec<&str> = text.lines().filter(|l| l.contains(" WARN ") || l.contains(" ERROR ")).collect();
+    for l in lines.iter().take(SHOWN) {
+        eprintln!("{}", l.trim());
+    }
+    if lines.len() > SHOWN {
+        eprintln!("… {} more in {}", lines.len() - SHOWN, log.display());
+    }
 }
 
 fn default_date(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<strapnav_earth::magnetic::CivilDate> {

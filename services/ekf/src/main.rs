@@ -7,8 +7,9 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
 use strapnav_node::convert;
+use strapnav_node::inbox::{clock_ns, feed, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{Merger, Sensor};
+use strapnav_node::{LiveOrder, Merger, Sensor};
 
 #[derive(Debug, Clone, Copy)]
 enum Ev {
@@ -16,26 +17,6 @@ enum Ev {
     Gps(m::GpsFix),
     Baro(m::BaroSample),
     Mag(m::MagSample),
-}
-
-fn feed<M: Message>(
-    sub: &Option<Sub<M>>,
-    merger: &mut Merger<Ev>,
-    k: usize,
-    wrap: fn(M) -> Ev,
-) -> Result<(), strapnav_bus::BusError> {
-    if let Some(s) = sub {
-        s.drain(|msg| {
-            if msg.is_end() {
-                merger.end(k);
-            } else if msg.flags() & flags::HEARTBEAT != 0 {
-                merger.heartbeat(k, msg.t_ns());
-            } else {
-                merger.push(k, msg.t_ns(), wrap(msg));
-            }
-        })?;
-    }
-    Ok(())
 }
 
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
@@ -56,6 +37,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut ekf = Ekf::new(&spec.nav, spec.date);
     let fast = spec.timing.fast;
+    let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = out.ack_listener();
     let mut listeners = Vec::new();
     listeners.extend(ack.as_deref());
@@ -64,10 +46,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     listeners.extend(baro.as_ref().map(|s| s.listener()));
     listeners.extend(mag.as_ref().map(|s| s.listener()));
     let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
-        feed(&ins, merger, 0, Ev::Ins)?;
-        feed(&gps, merger, 1, Ev::Gps)?;
-        feed(&baro, merger, 2, Ev::Baro)?;
-        feed(&mag, merger, 3, Ev::Mag)
+        feed(ins.as_ref(), merger, 0, Ev::Ins)?;
+        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
+        feed(baro.as_ref(), merger, 2, Ev::Baro)?;
+        feed(mag.as_ref(), merger, 3, Ev::Mag)?;
+        Ok(())
     };
     let mut outlets: [&mut dyn Outlet; 1] = [&mut out];
     if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
@@ -84,7 +67,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             if fast && !out.has_credit(8) {
                 break;
             }
-            let next = if fast { merger.pop() } else { merger.pop_forced() };
+            // live: event-time order as in replay, a silent source costing at most the budget
+            let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
             let r = match ev {
                 Ev::Ins(s) => {
@@ -127,6 +111,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     })?;
     out.send(m::EkfOutput { progress_ns: i64::MAX, ..m::EkfOutput::marker(i64::MAX, 0, flags::END) })?;
     tracing::info!("{}: {outputs} outputs, {refused} inputs refused, stats {:?}", args.name, ekf.stats);
+    warn_lost(&args.name, ins.as_ref());
+    warn_lost(&args.name, gps.as_ref());
+    warn_lost(&args.name, baro.as_ref());
+    warn_lost(&args.name, mag.as_ref());
     drop(listeners);
     drop((ins, gps, baro, mag));
     linger(&[&out], Duration::from_secs(30))?;

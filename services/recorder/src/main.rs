@@ -32,6 +32,10 @@ fn record<M: Message>(sub: &Option<Sub<M>>, log: &mut LogWriter, ended: &mut boo
     Ok(())
 }
 
+fn lost_on<M: Message>(sub: &Option<Sub<M>>) -> Option<(&'static str, u64)> {
+    sub.as_ref().map(|s| (M::TOPIC, s.lost()))
+}
+
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
@@ -74,6 +78,20 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     })?;
     log.flush()?;
     tracing::info!("{}: {} frames recorded", args.name, log.frames());
+    let lost = [
+        lost_on(&imu),
+        lost_on(&gps),
+        lost_on(&baro),
+        lost_on(&mag),
+        lost_on(&ins),
+        lost_on(&ekf),
+        lost_on(&sol),
+        lost_on(&mode),
+        lost_on(&health),
+    ];
+    for (topic, n) in lost.iter().flatten().filter(|(_, n)| *n > 0) {
+        tracing::warn!("{}: {n} messages on {topic} never reached the recorder (its queue overflowed)", args.name);
+    }
     Ok(())
 }
 

@@ -9,6 +9,7 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::pipeline::{is_published, solution_for};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_node::convert;
+use strapnav_node::inbox::{feed, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{Merger, Sensor};
 
@@ -18,22 +19,6 @@ enum Ev {
     Gps(m::GpsFix),
     Baro(m::BaroSample),
     Mag(m::MagSample),
-}
-
-/// Feed one subscriber's messages into the merger as stream `k`.
-fn feed<M: Message>(sub: &Option<Sub<M>>, merger: &mut Merger<Ev>, k: usize, wrap: fn(M) -> Ev) -> anyhow::Result<()> {
-    if let Some(s) = sub {
-        s.drain(|msg| {
-            if msg.is_end() {
-                merger.end(k);
-            } else if msg.flags() & flags::HEARTBEAT != 0 {
-                merger.heartbeat(k, msg.t_ns());
-            } else {
-                merger.push(k, msg.t_ns(), wrap(msg));
-            }
-        })?;
-    }
-    Ok(())
 }
 
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
@@ -74,10 +59,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     listeners.extend(mag.as_ref().map(|s| s.listener()));
 
     let drain = |merger: &mut Merger<Ev>, strapdown: &mut Strapdown, ekf_progress: &mut i64| -> anyhow::Result<()> {
-        feed(&imu, merger, 0, Ev::Imu)?;
-        feed(&gps, merger, 1, Ev::Gps)?;
-        feed(&baro, merger, 2, Ev::Baro)?;
-        feed(&mag, merger, 3, Ev::Mag)?;
+        feed(imu.as_ref(), merger, 0, Ev::Imu)?;
+        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
+        feed(baro.as_ref(), merger, 2, Ev::Baro)?;
+        feed(mag.as_ref(), merger, 3, Ev::Mag)?;
         ekf.drain(|o| {
             if o.is_end() {
                 *ekf_progress = i64::MAX;
@@ -170,11 +155,16 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     ins_pub.send(m::InsState::marker(i64::MAX, 0, flags::END))?;
     sol_pub.send(m::NavSolution::marker(i64::MAX, 0, flags::END))?;
     tracing::info!(
-        "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}",
+        "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}, {:?}",
         args.name,
-        merger.duplicates()
+        merger.duplicates(),
+        strapdown.stats
     );
     // nothing more to read: let go of the inputs, then wait for our subscribers
+    warn_lost(&args.name, imu.as_ref());
+    warn_lost(&args.name, gps.as_ref());
+    warn_lost(&args.name, baro.as_ref());
+    warn_lost(&args.name, mag.as_ref());
     drop(listeners);
     drop((imu, gps, baro, mag, ekf));
     linger(&[&ins_pub, &sol_pub], Duration::from_secs(30))?;

@@ -9,34 +9,15 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::supervisor::Supervisor;
 use strapnav_node::convert;
+use strapnav_node::inbox::{clock_ns, feed, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{Merger, Sensor};
+use strapnav_node::{LiveOrder, Merger, Sensor};
 
 #[derive(Debug, Clone, Copy)]
 enum Ev {
     Ins(m::InsState),
     Gps(m::GpsFix),
     Ekf(m::EkfOutput),
-}
-
-fn feed<M: Message>(
-    sub: &Option<Sub<M>>,
-    merger: &mut Merger<Ev>,
-    k: usize,
-    wrap: fn(M) -> Ev,
-) -> Result<(), strapnav_bus::BusError> {
-    if let Some(s) = sub {
-        s.drain(|msg| {
-            if msg.is_end() {
-                merger.end(k);
-            } else if msg.flags() & flags::HEARTBEAT != 0 {
-                merger.heartbeat(k, msg.t_ns());
-            } else {
-                merger.push(k, msg.t_ns(), wrap(msg));
-            }
-        })?;
-    }
-    Ok(())
 }
 
 fn name_bytes(s: &str) -> [u8; 32] {
@@ -63,6 +44,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut sup = Supervisor::new(&spec.nav);
     let fast = spec.timing.fast;
+    let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = mode_pub.ack_listener();
     let mut listeners = Vec::new();
     listeners.extend(ack.as_deref());
@@ -70,9 +52,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     listeners.extend(gps.as_ref().map(|s| s.listener()));
     listeners.extend(ekf.as_ref().map(|s| s.listener()));
     let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
-        feed(&ins, merger, 0, Ev::Ins)?;
-        feed(&gps, merger, 1, Ev::Gps)?;
-        feed(&ekf, merger, 2, Ev::Ekf)
+        feed(ins.as_ref(), merger, 0, Ev::Ins)?;
+        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
+        feed(ekf.as_ref(), merger, 2, Ev::Ekf)?;
+        Ok(())
     };
     let mut outlets: [&mut dyn Outlet; 1] = [&mut mode_pub];
     if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
@@ -88,7 +71,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             if fast && !mode_pub.has_credit(4) {
                 break;
             }
-            let next = if fast { merger.pop() } else { merger.pop_forced() };
+            // live: the strapdown's state leads; a measurement waits for the state of its time
+            let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
             last_t = t;
             match ev {
@@ -133,6 +117,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     })?;
     mode_pub.send(m::ModeChange::marker(i64::MAX, 0, flags::END))?;
     health_pub.send(m::Health::marker(i64::MAX, 0, flags::END))?;
+    warn_lost(&args.name, ins.as_ref());
+    warn_lost(&args.name, gps.as_ref());
+    warn_lost(&args.name, ekf.as_ref());
     drop(listeners);
     drop((ins, gps, ekf));
     linger(&[&mode_pub], Duration::from_secs(30))?;

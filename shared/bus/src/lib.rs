@@ -154,7 +154,9 @@ impl Bus {
             lossless: bc.lossless,
             acker: Rc::new(Acker { node: id, publisher: RefCell::new(None), seq: Cell::new(0) }),
         };
-        if bus.lossless {
+        // acknowledgements: the credits of lossless runs, and in every run the start-up
+        // handshake (a probe counts only once the subscriber says it got it)
+        {
             let (pubsub, event) = bus.ack_service()?;
             let p = pubsub
                 .publisher_builder()
@@ -279,7 +281,7 @@ impl Bus {
             .default_event_id(EV_DATA)
             .create()
             .map_err(|e| topic_err(M::TOPIC, "create the notifier")(format!("{e:?}")))?;
-        let acks = if self.lossless {
+        let acks = {
             let (ap, ae) = self.ack_service()?;
             let sub = ap
                 .subscriber_builder()
@@ -292,8 +294,6 @@ impl Bus {
                 .map_err(|e| topic_err(topics::ACK, "create the ack listener")(format!("{e:?}")))?;
             let _ = sub.receive();
             Some(AckSub { sub, listener: Rc::new(listener), acked: HashMap::new() })
-        } else {
-            None
         };
         let instance = (u64::from(std::process::id()) & 0xff_ffff) << COUNTER_BITS;
         Ok(Pub {
@@ -304,6 +304,7 @@ impl Bus {
             instance,
             expected: expected_subscribers,
             acks,
+            lossless: self.lossless,
             budget: 0,
         })
     }
@@ -326,6 +327,7 @@ impl Bus {
             acker: Rc::clone(&self.acker),
             lossless: self.lossless,
             last_seq: Cell::new(None),
+            lost: Cell::new(0),
         };
         // the first receive establishes this side of every connection (0.10)
         sub.receive_raw(|_| {})?;
@@ -368,6 +370,8 @@ pub struct Pub<M: Message> {
     instance: u64,
     expected: usize,
     acks: Option<AckSub>,
+    /// credits apply (lossless run); otherwise the acknowledgements serve the handshake only
+    lossless: bool,
     /// credit known without reading the acknowledgements again
     budget: u64,
 }
@@ -423,6 +427,9 @@ impl<M: Message> Pub<M> {
             }
         }
         let _ = a.listener.try_wait(|_| {});
+        if !self.lossless {
+            return u64::MAX;
+        }
         // a subscriber silent for a long time while behind has gone away
         a.acked.retain(|_, (c, at)| *c >= counter || at.elapsed() < ACK_STALE);
         let mut slowest = a.acked.values().map(|(c, _)| *c).min().unwrap_or(0);
@@ -467,7 +474,7 @@ impl<M: Message> Pub<M> {
         }
     }
 
-    /// Wake-up handle of the acknowledgements (lossless mode).
+    /// Wake-up handle of the acknowledgements (credits in lossless runs; the handshake in all).
     pub fn ack_listener(&self) -> Option<Rc<Listener<ipc::Service>>> {
         self.acks.as_ref().map(|a| Rc::clone(&a.listener))
     }
@@ -486,8 +493,8 @@ impl<M: Message> Pub<M> {
     /// (then every later sample reaches them too).
     pub fn probe(&mut self, t_ns: i64) -> Result<bool, BusError> {
         let n = self.send(M::marker(t_ns, 0, flags::HELLO))?;
-        // lossless: delivered is not enough (a subscriber's side of a fresh connection may not
-        // be set up yet and drop what it holds): wait until each has said it received a probe
+        // delivered is not enough (a subscriber's side of a fresh connection may not be set up
+        // yet and drop what it holds): wait until each has said it received a probe
         self.credit();
         let confirmed = match &self.acks {
             Some(a) => a.acked.len(),
@@ -544,18 +551,29 @@ pub struct Sub<M: Message> {
     acker: Rc<Acker>,
     lossless: bool,
     last_seq: Cell<Option<u64>>,
+    /// messages of the current publisher instance that never arrived (a live queue overflowed)
+    lost: Cell<u64>,
 }
 
 impl<M: Message> Sub<M> {
     fn receive_raw(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
         let mut n = 0;
+        let mut hello = false;
         while let Some(s) = self.subscriber.receive().map_err(|e| topic_err(M::TOPIC, "receive")(format!("{e:?}")))? {
+            hello |= s.flags() & flags::HELLO != 0;
+            if let Some(prev) = self.last_seq.get() {
+                // same publisher instance, sequence jumped: the queue overflowed in between
+                if s.seq() >> COUNTER_BITS == prev >> COUNTER_BITS && s.seq() > prev + 1 {
+                    self.lost.set(self.lost.get() + (s.seq() - prev - 1));
+                }
+            }
             self.last_seq.set(Some(s.seq()));
             f(*s);
             n += 1;
         }
-        // lossless: tell the publisher how far we got (its flow control)
-        if n > 0 && self.lossless {
+        // lossless: tell the publisher how far we got (its flow control); live, only that a
+        // start-up probe arrived (its handshake)
+        if n > 0 && (self.lossless || hello) {
             if let Some(seq) = self.last_seq.get() {
                 self.acker.ack(M::TOPIC, seq);
             }
@@ -574,6 +592,12 @@ impl<M: Message> Sub<M> {
 
     pub fn listener(&self) -> &Listener<ipc::Service> {
         &self.listener
+    }
+
+    /// Messages that never arrived: sequence numbers skipped by the current publisher (a live
+    /// subscriber's queue overflowed; never in lossless mode).
+    pub fn lost(&self) -> u64 {
+        self.lost.get()
     }
 }
 
@@ -631,6 +655,23 @@ pub fn event_loop(
         }
         if handler()? == Flow::Stop {
             return Ok(Exit::Done);
+        }
+    }
+}
+
+/// A timer's loop (a paced source with no inputs): call `handler`, sleep as long as it asks
+/// (`None`: done), repeat. The sleep is a WaitSet's, so SIGINT/SIGTERM end it at once.
+pub fn timer_loop(mut handler: impl FnMut() -> Result<Option<Duration>, BusError>) -> Result<Exit, BusError> {
+    let ws = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| BusError::Loop(format!("{e:?}")))?;
+    // a WaitSet needs an attachment; this one only bounds the longest sleep
+    let _keepalive = ws.attach_interval(Duration::from_secs(1)).map_err(|e| BusError::Loop(format!("{e:?}")))?;
+    loop {
+        let Some(sleep) = handler()? else { return Ok(Exit::Done) };
+        let r = ws
+            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, sleep)
+            .map_err(|e| BusError::Loop(format!("{e:?}")))?;
+        if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+            return Ok(Exit::Terminated);
         }
     }
 }

@@ -45,6 +45,30 @@ pub struct InsState {
     pub applied_through: u64,
 }
 
+impl InsState {
+    /// A state at rest at the origin, waiting to align (tests and placeholders).
+    pub fn waiting(t_ns: i64) -> Self {
+        Self {
+            t_ns,
+            seq: 0,
+            phase: InsPhase::Waiting,
+            align_epoch: 0,
+            pos: Geodetic::default(),
+            vel_ned: Vector3::zeros(),
+            q_bn: UnitQuaternion::identity(),
+            f_b: Vector3::zeros(),
+            w_b: Vector3::zeros(),
+            dt_s: 0.0,
+            gyro_bias: Vector3::zeros(),
+            accel_bias: Vector3::zeros(),
+            gyro_scale: Vector3::zeros(),
+            stationary: false,
+            baro_reference_m: None,
+            applied_through: 0,
+        }
+    }
+}
+
 /// The part of the error state that the strapdown applies (true = nominal + δ; attitude:
 /// C_true = (I + [ψ×]) C_nominal).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -77,6 +77,8 @@ pub struct Strapdown {
     stationary: bool,
     last_gps: Option<Last<GpsFix>>,
     gps_velocity_seen: bool,
+    /// the last speed verdict of the stationary test (held while the speed is unknown)
+    speed_small: bool,
     last_baro_m: Option<Last<f64>>,
     baro_reference_m: Option<f64>,
     ins_height_reference_m: f64,
@@ -133,6 +135,7 @@ impl Strapdown {
             stationary: false,
             last_gps: None,
             gps_velocity_seen: false,
+            speed_small: false,
             last_baro_m: None,
             baro_reference_m: None,
             ins_height_reference_m: 0.0,
@@ -308,15 +311,19 @@ impl Strapdown {
         let w_c = self.cal.gyro(&s.gyro_rad_s);
         let f_c = self.cal.accel(&s.accel_m_s2);
         // speed: from GPS when a recent fix has a velocity (horizontal: the vertical is noisier),
-        // else from the INS; with neither, unknown unless this dataset never had GPS velocity
+        // else from the INS; with neither (GPS gone before the INS exists) the last verdict
+        // holds, since missing information is no evidence of motion and the IMU test still
+        // sees a start; and if GPS never gave a velocity, the IMU test alone decides
         let speed_max = self.cfg.align.speed_max_m_s;
         let speed_small = match self.gps_present(t_ns).and_then(|g| g.vel_ned_m_s) {
             Some(v) => v.xy().norm() < speed_max,
             None => match &self.mech {
                 Some(m) => m.state.vel_ned.xy().norm() < speed_max,
-                None => !self.gps_velocity_seen,
+                None if self.gps_velocity_seen => self.speed_small,
+                None => true,
             },
         };
+        self.speed_small = speed_small;
         self.stationary = self.detector.push(&f_c, &w_c, speed_small);
 
         // alignment phases

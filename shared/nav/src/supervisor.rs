@@ -151,28 +151,9 @@ impl Supervisor {
 mod tests {
     use super::*;
     use crate::messages::InsPhase;
-    use nalgebra::{UnitQuaternion, Vector3};
-    use strapnav_earth::Geodetic;
 
     fn ins(t_s: f64, phase: InsPhase) -> InsState {
-        InsState {
-            t_ns: (t_s * 1e9) as i64,
-            seq: 0,
-            phase,
-            align_epoch: 1,
-            pos: Geodetic::default(),
-            vel_ned: Vector3::zeros(),
-            q_bn: UnitQuaternion::identity(),
-            f_b: Vector3::zeros(),
-            w_b: Vector3::zeros(),
-            dt_s: 0.01,
-            gyro_bias: Vector3::zeros(),
-            accel_bias: Vector3::zeros(),
-            gyro_scale: Vector3::zeros(),
-            stationary: false,
-            baro_reference_m: None,
-            applied_through: 0,
-        }
+        InsState { phase, align_epoch: 1, dt_s: 0.01, ..InsState::waiting((t_s * 1e9) as i64) }
     }
 
     fn fix(t_s: f64) -> GpsFix {

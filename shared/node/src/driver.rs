@@ -9,7 +9,7 @@ use crate::source::{self, Sample, SourceError};
 use core::time::Duration;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use strapnav_bus::{Bus, BusError, Flow, Pub, event_loop, termination_requested};
+use strapnav_bus::{Bus, BusError, Pub, termination_requested, timer_loop};
 use strapnav_msgs::{BaroSample, GpsFix, ImuSample, MagSample, Message, flags};
 
 #[derive(Debug, thiserror::Error)]
@@ -114,15 +114,17 @@ fn drive<M: Message>(
             }
         }
     } else {
-        // paced: sample t goes out at wall time start + (t − t0) / speed
+        // paced: sample t goes out at wall time start + (t − t0) / speed; between samples the
+        // driver sleeps until the next one is due, or the next heartbeat
         let speed = spec.timing.speed.max(1e-6);
-        let heartbeat_ns = (spec.timing.heartbeat_s * 1e9) as i64;
+        let heartbeat_ns = ((spec.timing.heartbeat_s * 1e9) as i64).max(1);
         let mut pending = next()?;
         let t0 = pending.map(|m| m.t_ns()).unwrap_or(0);
         let start = Instant::now();
+        let wall_of = |t: i64| Duration::from_secs_f64(((t - t0) as f64 / 1e9 / speed).max(0.0));
         let mut last_sent_event = t0;
         let mut failed = None;
-        let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(1)), || {
+        let exit = timer_loop(|| {
             let now = t0 + (start.elapsed().as_secs_f64() * speed * 1e9) as i64;
             while let Some(m) = pending.filter(|m| m.t_ns() <= now) {
                 publisher.send(m)?;
@@ -136,18 +138,18 @@ fn drive<M: Message>(
                     Ok(p) => p,
                     Err(e) => {
                         failed = Some(e);
-                        return Ok(Flow::Stop);
+                        return Ok(None);
                     }
                 };
             }
-            if pending.is_none() {
-                return Ok(Flow::Stop);
-            }
+            let Some(due) = pending.map(|m| m.t_ns()) else { return Ok(None) };
             if now - last_sent_event >= heartbeat_ns && now > last_t {
                 publisher.send(M::marker(now, 0, flags::HEARTBEAT))?;
                 last_sent_event = now;
             }
-            Ok(Flow::Continue)
+            let wake = due.min(last_sent_event + heartbeat_ns);
+            // (a little past the due time, so the float rounding of `now` cannot wake it early)
+            Ok(Some(wall_of(wake).saturating_sub(start.elapsed()) + Duration::from_micros(20)))
         })?;
         if let Some(e) = failed {
             return Err(e);

@@ -1,14 +1,15 @@
 //! The runtime of a strapnav process: the run file every process reads ([`run`]), the wire ↔
 //! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`]), driver
-//! sources ([`source`]) and the recorder's log ([`log`]).
+//! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]) and the recorder's log ([`log`]).
 
 pub mod convert;
 pub mod driver;
+pub mod inbox;
 pub mod lifecycle;
 pub mod log;
 pub mod merge;
 pub mod run;
 pub mod source;
 
-pub use merge::Merger;
+pub use merge::{LiveOrder, Merger};
 pub use run::{RunSpec, Sensor, SourceSpec};

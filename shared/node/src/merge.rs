@@ -6,13 +6,24 @@ use std::collections::VecDeque;
 
 #[derive(Debug)]
 struct Stream<E> {
-    queue: VecDeque<(i64, E)>,
+    /// (event time, arrival time on the caller's monotonic clock in ns, event)
+    queue: VecDeque<(i64, u64, E)>,
     /// time of the last message received (data or heartbeat); every later one is newer
     watermark: i64,
     ended: bool,
     /// declared absent (dead): no longer waited for
     dropped: bool,
     duplicates: u64,
+}
+
+/// How a live consumer orders its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LiveOrder {
+    /// The stream's events go on arrival; another stream's event at t waits until the lead
+    /// has reached t (a measurement meets the state of its time), the lead's latency untouched.
+    Lead(usize),
+    /// Event-time order as in replay (every stream reached t), within the budget.
+    Ordered,
 }
 
 /// Merges `n` FIFO streams; stream index = priority at equal time (lower first).
@@ -39,13 +50,18 @@ impl<E> Merger<E> {
     /// A data message. One not newer than the stream's watermark (a restarted source sending
     /// again what was already delivered) is dropped and counted.
     pub fn push(&mut self, stream: usize, t_ns: i64, e: E) {
+        self.push_at(stream, t_ns, e, 0);
+    }
+
+    /// [`push`](Self::push) noting when the event arrived (live mode's latency budget).
+    pub fn push_at(&mut self, stream: usize, t_ns: i64, e: E, arrival_ns: u64) {
         let s = &mut self.streams[stream];
         if t_ns <= s.watermark {
             s.duplicates += 1;
             return;
         }
         s.watermark = t_ns;
-        s.queue.push_back((t_ns, e));
+        s.queue.push_back((t_ns, arrival_ns, e));
     }
 
     /// A heartbeat: the stream has nothing up to `t_ns`.
@@ -74,7 +90,7 @@ impl<E> Merger<E> {
     }
 
     fn head(&self) -> Option<(i64, usize)> {
-        self.streams.iter().enumerate().filter_map(|(k, s)| s.queue.front().map(|(t, _)| (*t, k))).min()
+        self.streams.iter().enumerate().filter_map(|(k, s)| s.queue.front().map(|(t, _, _)| (*t, k))).min()
     }
 
     /// The next event if it is ready: (stream, time, event).
@@ -97,8 +113,44 @@ impl<E> Merger<E> {
         self.head()
     }
 
+    /// Live: the next event by `order`, where an event that has waited `budget_ns` since it
+    /// arrived (and everything older) goes anyway, so a silent stream delays the rest by at most
+    /// the budget. `now_ns` and the arrival times are on the caller's monotonic clock.
+    pub fn pop_live(&mut self, order: LiveOrder, now_ns: u64, budget_ns: u64) -> Option<(usize, i64, E)> {
+        // the newest event time that has waited out the budget (arrivals are in time order
+        // within a stream, so the expired events of a stream are a prefix of its queue)
+        let expired = self
+            .streams
+            .iter()
+            .filter_map(|s| {
+                let n = s.queue.partition_point(|(_, at, _)| now_ns.saturating_sub(*at) >= budget_ns);
+                n.checked_sub(1).and_then(|i| s.queue.get(i)).map(|(t, _, _)| *t)
+            })
+            .max()
+            .unwrap_or(i64::MIN);
+        let k = match order {
+            LiveOrder::Ordered => {
+                let (t, k) = self.head()?;
+                (t <= self.low_watermark().max(expired)).then_some(k)?
+            }
+            LiveOrder::Lead(lead) => {
+                let lead_reached =
+                    if Self::waits_for(&self.streams[lead]) { self.streams[lead].watermark } else { i64::MAX };
+                let threshold = lead_reached.max(expired);
+                self.streams
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, s)| s.queue.front().map(|(t, _, _)| (*t, k)))
+                    .filter(|(t, k)| *k == lead || *t <= threshold)
+                    .min()?
+                    .1
+            }
+        };
+        self.pop_stream(k).map(|(t, e)| (k, t, e))
+    }
+
     fn pop_stream(&mut self, k: usize) -> Option<(i64, E)> {
-        self.streams[k].queue.pop_front()
+        self.streams[k].queue.pop_front().map(|(t, _, e)| (t, e))
     }
 
     /// Every stream ended (or dropped) and nothing is queued.
@@ -132,6 +184,42 @@ mod tests {
         m.end(0);
         m.end(1);
         assert!(m.finished());
+    }
+
+    #[test]
+    fn live_lead_goes_at_once_and_a_measurement_waits_for_its_state_or_the_budget() {
+        let mut m = Merger::new(2);
+        m.push_at(1, 10, "gps@10", 0);
+        assert!(m.pop_live(LiveOrder::Lead(0), 5, 100).is_none(), "the INS has not reached 10");
+        m.push_at(0, 9, "ins@9", 6);
+        assert_eq!(m.pop_live(LiveOrder::Lead(0), 6, 100), Some((0, 9, "ins@9")), "the lead does not wait");
+        assert!(m.pop_live(LiveOrder::Lead(0), 7, 100).is_none());
+        m.push_at(0, 10, "ins@10", 8);
+        assert_eq!(m.pop_live(LiveOrder::Lead(0), 8, 100), Some((0, 10, "ins@10")));
+        assert_eq!(m.pop_live(LiveOrder::Lead(0), 8, 100), Some((1, 10, "gps@10")));
+        // a silent lead holds a measurement back only for the budget
+        m.push_at(1, 20, "gps@20", 50);
+        assert!(m.pop_live(LiveOrder::Lead(0), 149, 100).is_none());
+        assert_eq!(m.pop_live(LiveOrder::Lead(0), 150, 100), Some((1, 20, "gps@20")));
+    }
+
+    #[test]
+    fn live_ordered_keeps_event_time_order_and_a_silent_stream_costs_at_most_the_budget() {
+        let mut m = Merger::new(2);
+        m.push_at(0, 10, "ins@10", 0);
+        m.push_at(0, 20, "ins@20", 10);
+        assert!(m.pop_live(LiveOrder::Ordered, 10, 100).is_none(), "GPS may still send something before 10");
+        m.push_at(1, 15, "gps@15", 20);
+        assert_eq!(m.pop_live(LiveOrder::Ordered, 20, 100), Some((0, 10, "ins@10")));
+        assert_eq!(m.pop_live(LiveOrder::Ordered, 20, 100), Some((1, 15, "gps@15")));
+        assert!(m.pop_live(LiveOrder::Ordered, 20, 100).is_none(), "GPS has reached only 15");
+        // GPS silent: ins@20 (arrived at 10) goes once it has waited 100
+        assert!(m.pop_live(LiveOrder::Ordered, 109, 100).is_none());
+        assert_eq!(m.pop_live(LiveOrder::Ordered, 110, 100), Some((0, 20, "ins@20")));
+        // a late GPS message older than what went is still delivered, not lost
+        m.push_at(1, 18, "gps@18", 120);
+        assert_eq!(m.pop_live(LiveOrder::Ordered, 120, 100), Some((1, 18, "gps@18")));
+        assert!(m.pop_live(LiveOrder::Ordered, 120, 100).is_none());
     }
 
     proptest! {

@@ -83,7 +83,8 @@ pub struct Timing {
     pub fast: bool,
     /// Otherwise pace at `speed` × real time.
     pub speed: f64,
-    /// Live: how long a consumer waits for a lagging stream before going on without it (ms).
+    /// Live: how long a measurement waits for the strapdown's state of its time before it is
+    /// taken anyway (ms, wall clock).
     pub watermark_budget_ms: f64,
     /// Live: a driver with nothing to send reports progress this often (s of event time).
     pub heartbeat_s: f64,

@@ -1,7 +1,8 @@
 //! What every strapnav process binary shares: `--run FILE --name NAME`, logging to stderr
-//! (`RUST_LOG`), and a `main` that turns `run`'s error into one line and a failure exit code.
+//! (`RUST_LOG`, `info` by default: the launcher keeps one log file per process), and a `main` that turns `run`'s error into one line and a failure exit code.
 
 use clap::Parser;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,9 +29,10 @@ pub fn main(what: &str, run: fn(&Args) -> anyhow::Result<()>) -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_target(false)
         .init();
     match run(&args) {

@@ -29,9 +29,14 @@ use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
 use std::collections::VecDeque;
 use strapnav_earth::atmosphere::altitude_from_pressure;
 use strapnav_earth::earth_rate_ned;
+
 use strapnav_earth::geodesy::ned_difference;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
+
+/// The oldest a measurement may be against the newest INS state (ns of event time): in
+/// event-time order it is never older; live, a source that stalled longer is skipped.
+pub const MAX_MEASUREMENT_AGE_NS: i64 = 500_000_000;
 
 /// What the filter counted.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -51,8 +56,11 @@ pub struct EkfStats {
     pub zupt_fused: u64,
     pub zupt_rejected: u64,
     pub filter_errors: u64,
-    /// INS states that did not carry a correction the filter expected them to.
-    pub correction_mismatches: u64,
+    /// measurements too old for the newest INS state (a live source stalled), skipped
+    pub stale_measurements: u64,
+    /// corrections the strapdown applied later than t + D (live, under load); each is taken
+    /// out of the error state only when an INS state shows it applied
+    pub late_corrections: u64,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -106,6 +114,8 @@ pub struct Ekf {
     ins: Option<InsState>,
     /// corrections sent and not yet seen applied: (apply at, seq, correction)
     pending: VecDeque<(i64, u64, InsCorrection)>,
+    /// the last late correction counted (each is counted once)
+    late_counted: Option<u64>,
     gm: Vector3<f64>,
     gm_sigma: Vector3<f64>,
     mag_bias: Vector3<f64>,
@@ -140,6 +150,7 @@ impl Ekf {
             last_mean_w_b: Vector3::zeros(),
             ins: None,
             pending: VecDeque::new(),
+            late_counted: None,
             gm: Vector3::zeros(),
             gm_sigma: Vector3::new(hs, hs, vs),
             mag_bias: Vector3::zeros(),
@@ -348,14 +359,17 @@ impl Ekf {
         if periodic {
             self.predict_to(s.t_ns);
         }
+        // a correction leaves the error state when the INS state shows it applied: at t + D in
+        // replay, later when a live strapdown received it late (counted)
         while let Some(&(at, seq, c)) = self.pending.front() {
-            if at > s.t_ns {
+            if s.applied_through < seq {
+                if at <= s.t_ns && !self.late_counted.is_some_and(|k| k == seq) {
+                    self.stats.late_corrections += 1;
+                    self.late_counted = Some(seq);
+                }
                 break;
             }
             self.pending.pop_front();
-            if s.applied_through < seq {
-                self.stats.correction_mismatches += 1;
-            }
             subtract(&mut self.x, &c);
         }
         if periodic {
@@ -405,7 +419,7 @@ impl Ekf {
             return Ok(());
         }
         self.last_gps_ns = Some(fix.t_ns);
-        let Some(s) = self.ins.filter(|_| self.active) else { return Ok(()) };
+        let Some(s) = self.ins_for(fix.t_ns) else { return Ok(()) };
         let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(0.05);
         let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(0.01);
         let frac = g.correlated_fraction;
@@ -469,10 +483,23 @@ impl Ekf {
         }
     }
 
+    /// The INS state a measurement at `t_ns` is compared with: the newest, which in event-time
+    /// order is the one at or just before it. A measurement older than that by more than
+    /// [`MAX_MEASUREMENT_AGE_NS`] (a live source that stalled) is skipped and counted: it
+    /// cannot be compared with a state that far on.
+    fn ins_for(&mut self, t_ns: i64) -> Option<InsState> {
+        let s = self.ins.filter(|_| self.active)?;
+        if s.t_ns - t_ns > MAX_MEASUREMENT_AGE_NS {
+            self.stats.stale_measurements += 1;
+            return None;
+        }
+        Some(s)
+    }
+
     /// A barometer reading.
     pub fn on_baro(&mut self, b: &BaroSample) -> Result<(), InputError> {
         b.validate()?;
-        let (Some(s), Some(bias)) = (self.ins.filter(|_| self.active), self.baro_bias) else { return Ok(()) };
+        let (Some(s), Some(bias)) = (self.ins_for(b.t_ns), self.baro_bias) else { return Ok(()) };
         if !self.cfg.baro.enabled {
             return Ok(());
         }
@@ -490,7 +517,7 @@ impl Ekf {
     pub fn on_mag(&mut self, m: &MagSample) -> Result<(), InputError> {
         m.validate()?;
         let mc = self.cfg.mag.clone();
-        let (Some(s), Some(field)) = (self.ins.filter(|_| self.active), self.field) else { return Ok(()) };
+        let (Some(s), Some(field)) = (self.ins_for(m.t_ns), self.field) else { return Ok(()) };
         if !mc.enabled {
             return Ok(());
         }

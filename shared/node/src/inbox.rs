@@ -1,0 +1,42 @@
+//! A process's inbox: every subscriber's messages go into one [`Merger`] as its own stream,
+//! end-of-stream and heartbeat messages become the merger's end and watermark, and each data
+//! message is stamped with its arrival on the process's monotonic clock (live mode's budget).
+
+use crate::Merger;
+use strapnav_bus::{BusError, Sub};
+use strapnav_msgs::{Message, flags};
+
+/// Monotonic time since this process first asked (ns): the live mode's latency budget clock.
+pub fn clock_ns() -> u64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    let ns = START.get_or_init(std::time::Instant::now).elapsed().as_nanos();
+    u64::try_from(ns).unwrap_or(u64::MAX)
+}
+
+/// Drain one subscriber (if the process has it) into the merger as stream `k`; returns how
+/// many messages it took.
+pub fn feed<M: Message, E>(
+    sub: Option<&Sub<M>>,
+    merger: &mut Merger<E>,
+    k: usize,
+    wrap: fn(M) -> E,
+) -> Result<usize, BusError> {
+    let Some(s) = sub else { return Ok(0) };
+    let now = clock_ns();
+    s.drain(|msg| {
+        if msg.is_end() {
+            merger.end(k);
+        } else if msg.flags() & flags::HEARTBEAT != 0 {
+            merger.heartbeat(k, msg.t_ns());
+        } else {
+            merger.push_at(k, msg.t_ns(), wrap(msg), now);
+        }
+    })
+}
+
+/// Warn (at the end of a run) about messages a subscriber never received.
+pub fn warn_lost<M: Message>(node: &str, sub: Option<&Sub<M>>) {
+    if let Some(n) = sub.map(Sub::lost).filter(|n| *n > 0) {
+        tracing::warn!("{node}: {n} messages on {} never arrived (the queue overflowed)", M::TOPIC);
+    }
+}
