@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use strapnav_node::run::Faults;
 use strapnav_node::{Sensor, SourceSpec};
 
 /// When a process that exits is started again.
@@ -52,6 +53,14 @@ pub struct RunSection {
     /// Default output directory.
     #[serde(default)]
     pub out: Option<PathBuf>,
+    /// iceoryx2 service prefix of the run: set it to let other vehicle processes find the
+    /// topics by a fixed name (the launcher refuses a prefix a live run already holds);
+    /// default: unique per run.
+    #[serde(default)]
+    pub prefix: Option<String>,
+    /// iceoryx2 root folder; default: `strapnav/<prefix>` in the temporary directory.
+    #[serde(default)]
+    pub root: Option<PathBuf>,
 }
 
 /// A whole profile.
@@ -61,6 +70,9 @@ pub struct Profile {
     pub run: RunSection,
     /// One source per sensor stream present.
     pub sources: BTreeMap<Sensor, SourceSpec>,
+    /// Faults the drivers inject, per stream (e.g. `[faults.gps] blackout_s = [[600, 630]]`).
+    #[serde(default)]
+    pub faults: BTreeMap<Sensor, Faults>,
     /// Overrides of the navigation configuration (keys as in `strapnav solve --set`).
     #[serde(default)]
     pub nav: toml::Table,
@@ -80,7 +92,8 @@ pub enum ProfileError {
 
 impl Profile {
     /// Read `path`, apply the `--set` overrides (dotted keys into the profile; `nav.…` keys go
-    /// to the navigation configuration), and check it.
+    /// to the navigation configuration; `sources.S.kind` set to another kind replaces the
+    /// source's table), and check it.
     pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<String>), ProfileError> {
         let invalid = |message: String| ProfileError::Invalid { path: path.into(), message };
         let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Read { path: path.into(), source })?;
@@ -103,7 +116,13 @@ impl Profile {
                     .as_table_mut()
                     .ok_or_else(|| invalid(format!("--set {key}: {p} is not a table")))?;
             }
-            node.insert(parts[parts.len() - 1].to_string(), v);
+            let leaf = parts[parts.len() - 1];
+            // a source of another kind starts afresh: `sources.gps.kind=dataset` drops the
+            // simulator's keys (scenario, seed), then `sources.gps.dir=…` fills the new kind
+            if parts.len() == 3 && parts[0] == "sources" && leaf == "kind" && node.get("kind") != Some(&v) {
+                node.clear();
+            }
+            node.insert(leaf.to_string(), v);
         }
         let profile: Profile =
             toml::Value::Table(root).try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
@@ -125,6 +144,17 @@ impl Profile {
         }
         if !self.sources.contains_key(&Sensor::Imu) {
             return Err("[sources.imu] is required".into());
+        }
+        for (s, f) in &self.faults {
+            if !self.sources.contains_key(s) {
+                return Err(format!("[faults.{}]: the run has no {} source", s.name(), s.name()));
+            }
+            f.check(s.name())?;
+        }
+        if let Some(p) = &self.run.prefix {
+            if p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+                return Err(format!("run.prefix {p:?}: use letters, digits, '_' and '-'"));
+            }
         }
         Ok(())
     }
@@ -155,5 +185,37 @@ fn parse_literal(value: &str) -> Result<toml::Value, String> {
             Ok(toml::Value::String(value.to_string()))
         }
         Err(e) => Err(e.message().to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+    }
+
+    #[test]
+    fn the_shipped_profiles_load() {
+        for name in ["paper.toml", "replay.toml"] {
+            let (p, _) = Profile::load(&shipped(name), &[]).unwrap();
+            assert_eq!(p.sources.len(), 4, "{name}");
+            assert!(p.has("strapnav-ekf"), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_source_swapped_to_another_kind_keeps_nothing_of_the_old_one() {
+        let sets = ["sources.gps.kind=dataset".to_string(), "sources.gps.dir=/data/drive".to_string()];
+        let (p, _) = Profile::load(&shipped("paper.toml"), &sets).unwrap();
+        assert_eq!(p.sources.get(&Sensor::Gps), Some(&SourceSpec::Dataset { dir: "/data/drive".into() }));
+        assert!(matches!(p.sources.get(&Sensor::Imu), Some(SourceSpec::Sim { .. })), "the rest unchanged");
+    }
+
+    #[test]
+    fn an_unknown_key_is_named_with_the_file() {
+        let e = Profile::load(&shipped("paper.toml"), &["run.colour=1".to_string()]).unwrap_err().to_string();
+        assert!(e.contains("paper.toml") && e.contains("colour"), "{e}");
     }
 }

@@ -52,6 +52,57 @@ fn unique_prefix() -> String {
     format!("sn{}x{}_", std::process::id(), nanos % 100_000)
 }
 
+/// The nodes alive in the run's prefix other than this launcher's probe (dead ones are
+/// cleaned up on the way).
+fn alive_nodes(bus: &BusConfig) -> Result<Vec<strapnav_bus::NodeInfo>> {
+    const PROBE: &str = "strapnav-launcher";
+    let probe = strapnav_bus::Bus::open(bus, PROBE)?;
+    let nodes = probe.sweep_dead_nodes().into_iter().filter(|n| n.alive && n.name != PROBE).collect();
+    drop(probe);
+    Ok(nodes)
+}
+
+/// Make sure no live run holds the prefix (a node of one of our process names is alive); files
+/// a crashed run left behind are removed, unless outside processes are attached (a consumer
+/// waiting for the run: welcome, and its files are not ours to delete).
+fn claim_prefix(bus: &BusConfig, profile: &Profile, path: &Path) -> Result<()> {
+    if strapnav_bus::run_files(bus).is_empty() {
+        return Ok(());
+    }
+    let alive = alive_nodes(bus)?;
+    let ours: Vec<String> = alive
+        .iter()
+        .filter(|n| profile.processes.iter().any(|p| p.name == n.name))
+        .map(|n| format!("{} (pid {})", n.name, n.pid))
+        .collect();
+    if !ours.is_empty() {
+        bail!("{}: prefix {:?} is in use by a live run: {}", path.display(), bus.prefix, ours.join(", "));
+    }
+    if alive.is_empty() {
+        tracing::warn!("prefix {:?}: removing what an earlier run left behind", bus.prefix);
+        strapnav_bus::remove_run_files(bus)?;
+    }
+    Ok(())
+}
+
+/// After the run: remove its shared memory, unless outside processes are still attached (they
+/// release their part when they exit).
+fn release_prefix(bus: &BusConfig) -> Result<()> {
+    let alive = alive_nodes(bus)?;
+    if alive.is_empty() {
+        strapnav_bus::remove_run_files(bus)?;
+    } else {
+        let who: Vec<String> = alive.iter().map(|n| format!("pid {}", n.pid)).collect();
+        tracing::warn!(
+            "prefix {:?}: {} outside process(es) still attached ({}): leaving the shared memory they use",
+            bus.prefix,
+            alive.len(),
+            who.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Expected subscribers per topic, from the processes the profile runs.
 fn subscribers(p: &Profile) -> BTreeMap<String, usize> {
     let n = |bins: &[&str]| bins.iter().filter(|b| p.has(b)).count();
@@ -182,12 +233,10 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     }
     let out = out.canonicalize()?;
     let bins = binary_dir()?;
-    let prefix = unique_prefix();
-    let bus = BusConfig {
-        prefix: prefix.clone(),
-        root: std::env::temp_dir().join("strapnav").join(&prefix),
-        lossless: o.fast,
-    };
+    let prefix = profile.run.prefix.clone().unwrap_or_else(unique_prefix);
+    let root = profile.run.root.clone().unwrap_or_else(|| std::env::temp_dir().join("strapnav").join(&prefix));
+    let bus = BusConfig { prefix: prefix.clone(), root, lossless: o.fast };
+    claim_prefix(&bus, &profile, &o.profile)?;
     let date = match profile.run.date {
         Some(d) => d,
         None => default_date(&profile.sources)?,
@@ -197,6 +246,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         timing: Timing { fast: o.fast, speed: o.speed, watermark_budget_ms: 200.0, heartbeat_s: 0.1 },
         date,
         sources: profile.sources.clone(),
+        faults: profile.faults.clone(),
         subscribers: subscribers(&profile),
         out: OutSection { dir: out.clone(), log: out.join("messages.log") },
         nav,
@@ -234,8 +284,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let result = supervise(&profile, &mut procs, &run_file, &out);
     stop_all(&mut procs, Duration::from_secs(3));
     // every process has exited: now the run's files can go
-    if let Err(e) = strapnav_bus::remove_run_files(&bus) {
-        tracing::warn!("cannot remove the run's shared memory: {e}");
+    if let Err(e) = release_prefix(&bus) {
+        tracing::warn!("cannot remove the run's shared memory: {e:#}");
     }
     result?;
     let solution = out.join("solution.csv");

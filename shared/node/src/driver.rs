@@ -50,22 +50,23 @@ pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError
     let bus = Bus::open(&spec.bus_config(), name)?;
     match sensor {
         Sensor::Imu => {
-            drive::<ImuSample>(spec, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None })
+            drive::<ImuSample>(spec, sensor, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None })
         }
         Sensor::Gps => {
-            drive::<GpsFix>(spec, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None })
+            drive::<GpsFix>(spec, sensor, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None })
         }
         Sensor::Baro => {
-            drive::<BaroSample>(spec, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None })
+            drive::<BaroSample>(spec, sensor, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None })
         }
         Sensor::Mag => {
-            drive::<MagSample>(spec, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None })
+            drive::<MagSample>(spec, sensor, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None })
         }
     }
 }
 
 fn drive<M: Message>(
     spec: &RunSpec,
+    sensor: Sensor,
     name: &str,
     bus: &Bus,
     mut source: Box<dyn source::Source>,
@@ -80,9 +81,15 @@ fn drive<M: Message>(
     if let Some(t) = resume_after {
         tracing::info!("{name}: resuming after t = {:.3} s", t as f64 / 1e9);
     }
-    let mut next = move || -> Result<Option<M>, DriverError> {
+    let faults = spec.faults.get(&sensor).cloned().unwrap_or_default();
+    let mut withheld = 0u64;
+    let mut next = || -> Result<Option<M>, DriverError> {
         while let Some(s) = source.next_sample()? {
             if let Some(m) = extract(s) {
+                if faults.withholds(m.t_ns()) {
+                    withheld += 1;
+                    continue;
+                }
                 if resume_after.is_none_or(|r| m.t_ns() > r) {
                     return Ok(Some(m));
                 }
@@ -160,7 +167,11 @@ fn drive<M: Message>(
     }
     publisher.send(M::marker(last_t, 0, flags::END))?;
     write_checkpoint(&checkpoint, i64::MAX);
-    tracing::info!("{name}: {count} samples sent");
+    if withheld > 0 {
+        tracing::info!("{name}: {count} samples sent, {withheld} withheld by blackout windows {:?}", faults.blackout_s);
+    } else {
+        tracing::info!("{name}: {count} samples sent");
+    }
     linger(&[&publisher], Duration::from_secs(30))?;
     Ok(())
 }

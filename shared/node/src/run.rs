@@ -68,6 +68,33 @@ pub enum SourceSpec {
     Sim { scenario: String, seed: u64 },
 }
 
+/// Faults a driver injects into its stream (testing a deployment on real or simulated data).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Event-time windows `[from_s, to_s)` (s, the stream's clock) in which the driver sends
+    /// nothing but heartbeats: a GPS outage, a dead sensor.
+    #[serde(default)]
+    pub blackout_s: Vec<[f64; 2]>,
+}
+
+impl Faults {
+    /// True when a sample at `t_ns` falls in a blackout window.
+    pub fn withholds(&self, t_ns: i64) -> bool {
+        let t = t_ns as f64 / 1e9;
+        self.blackout_s.iter().any(|[a, b]| t >= *a && t < *b)
+    }
+
+    pub fn check(&self, sensor: &str) -> Result<(), String> {
+        for [a, b] in &self.blackout_s {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return Err(format!("faults.{sensor}.blackout_s: [{a}, {b}] is not a window (from < to, finite)"));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BusSection {
@@ -108,6 +135,9 @@ pub struct RunSpec {
     pub date: CivilDate,
     /// Sources of the sensor streams present in this run.
     pub sources: BTreeMap<Sensor, SourceSpec>,
+    /// Faults injected per stream (none by default).
+    #[serde(default)]
+    pub faults: BTreeMap<Sensor, Faults>,
     /// Expected subscribers per topic name (the publishers' start-up handshake).
     pub subscribers: BTreeMap<String, usize>,
     pub out: OutSection,
