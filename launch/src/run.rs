@@ -243,7 +243,15 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     };
     let spec = RunSpec {
         bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
-        timing: Timing { fast: o.fast, speed: o.speed, watermark_budget_ms: 200.0, heartbeat_s: 0.1 },
+        timing: Timing {
+            fast: o.fast,
+            speed: o.speed,
+            watermark_budget_ms: 200.0,
+            heartbeat_s: 0.1,
+            // live: the IMU's first sample is due now, the rest at `speed` × real time
+            origin_ns: if o.fast { 0 } else { first_imu_time(&profile.sources)? },
+            epoch_mono_ns: strapnav_bus::mono_ns(),
+        },
         date,
         sources: profile.sources.clone(),
         faults: profile.faults.clone(),
@@ -323,6 +331,13 @@ fn report_warnings(log: &Path) {
     if lines.len() > SHOWN {
         eprintln!("… {} more in {}", lines.len() - SHOWN, log.display());
     }
+}
+
+/// Event time of the IMU stream's first sample (the live run's clock starts there).
+fn first_imu_time(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<i64> {
+    let Some(spec) = sources.get(&Sensor::Imu) else { return Ok(0) };
+    let mut src = strapnav_node::source::open(Sensor::Imu, spec)?;
+    Ok(src.next_sample()?.map(|s| s.t_ns()).unwrap_or(0))
 }
 
 fn default_date(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<strapnav_earth::magnetic::CivilDate> {

@@ -91,26 +91,43 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         }
         if last_sweep.elapsed() >= Duration::from_secs(1) {
             last_sweep = std::time::Instant::now();
-            for n in bus.sweep_dead_nodes() {
-                let known = alive.contains_key(&n.pid);
-                if n.alive && !known {
-                    alive.insert(n.pid, n.name.clone());
-                } else if !n.alive && known {
-                    alive.remove(&n.pid);
-                    tracing::warn!(
-                        "{}: process {} (pid {}) died; its resources were cleaned up",
-                        args.name,
-                        n.name,
-                        n.pid
-                    );
-                    health_pub.send(m::Health {
-                        t_ns: last_t,
-                        event: 1,
-                        pid: n.pid as u32,
-                        node: name_bytes(&n.name),
-                        ..Default::default()
-                    })?;
+            // a process died when iceoryx2 sees it dead, or when it vanished and its name came
+            // back under another pid (the restarted process's start-up cleaned up after it); one
+            // that vanished otherwise exited cleanly
+            let nodes = bus.sweep_dead_nodes();
+            let vanished: Vec<(i32, String)> = alive
+                .iter()
+                .filter(|(pid, _)| !nodes.iter().any(|n| n.alive && n.pid == **pid))
+                .map(|(pid, name)| (*pid, name.clone()))
+                .collect();
+            for (pid, name) in vanished {
+                alive.remove(&pid);
+                let dead = nodes.iter().any(|n| !n.alive && n.pid == pid);
+                let successor = nodes.iter().find(|n| n.alive && n.name == name && n.pid != pid);
+                if !dead && successor.is_none() {
+                    tracing::info!("{}: process {name} (pid {pid}) exited", args.name);
+                    continue;
                 }
+                match successor {
+                    Some(n) => tracing::warn!(
+                        "{}: process {name} (pid {pid}) died; restarted as pid {}; its resources were cleaned up",
+                        args.name,
+                        n.pid
+                    ),
+                    None => {
+                        tracing::warn!("{}: process {name} (pid {pid}) died; its resources were cleaned up", args.name)
+                    }
+                }
+                health_pub.send(m::Health {
+                    t_ns: last_t,
+                    event: 1,
+                    pid: pid as u32,
+                    node: name_bytes(&name),
+                    ..Default::default()
+                })?;
+            }
+            for n in nodes.into_iter().filter(|n| n.alive) {
+                alive.entry(n.pid).or_insert(n.name);
             }
         }
         Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })

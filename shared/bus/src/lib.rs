@@ -659,6 +659,18 @@ pub fn event_loop(
     }
 }
 
+/// The host's monotonic clock (ns, CLOCK_MONOTONIC): one clock for every process of the host,
+/// so a run's epoch and latencies measured across processes compare.
+pub fn mono_ns() -> i64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes the timespec we own; CLOCK_MONOTONIC always exists on Linux
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    if rc != 0 {
+        return 0;
+    }
+    ts.tv_sec.saturating_mul(1_000_000_000).saturating_add(ts.tv_nsec)
+}
+
 /// A timer's loop (a paced source with no inputs): call `handler`, sleep as long as it asks
 /// (`None`: done), repeat. The sleep is a WaitSet's, so SIGINT/SIGTERM end it at once.
 pub fn timer_loop(mut handler: impl FnMut() -> Result<Option<Duration>, BusError>) -> Result<Exit, BusError> {

@@ -54,9 +54,10 @@ fn parse_args() -> Result<Args, String> {
 fn config(args: &Args) -> Result<Config, Box<dyn std::error::Error>> {
     let mut cfg = Config::default();
     cfg.global.prefix = FileName::new(args.prefix.as_bytes()).map_err(|e| format!("prefix: {e:?}"))?;
-    let mut root = args.root.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join("strapnav").join(&args.prefix).display().to_string()
-    });
+    let mut root = args
+        .root
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join("strapnav").join(&args.prefix).display().to_string());
     if !root.ends_with('/') {
         root.push('/');
     }

@@ -8,8 +8,7 @@ use crate::run::{RunSpec, Sensor};
 use crate::source::{self, Sample, SourceError};
 use core::time::Duration;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-use strapnav_bus::{Bus, BusError, Pub, termination_requested, timer_loop};
+use strapnav_bus::{Bus, BusError, Pub, mono_ns, termination_requested, timer_loop};
 use strapnav_msgs::{BaroSample, GpsFix, ImuSample, MagSample, Message, flags};
 
 #[derive(Debug, thiserror::Error)]
@@ -50,16 +49,37 @@ pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError
     let bus = Bus::open(&spec.bus_config(), name)?;
     match sensor {
         Sensor::Imu => {
-            drive::<ImuSample>(spec, sensor, name, &bus, source, |s| if let Sample::Imu(m) = s { Some(m) } else { None })
+            drive::<ImuSample>(
+                spec,
+                sensor,
+                name,
+                &bus,
+                source,
+                |s| if let Sample::Imu(m) = s { Some(m) } else { None },
+            )
         }
         Sensor::Gps => {
             drive::<GpsFix>(spec, sensor, name, &bus, source, |s| if let Sample::Gps(m) = s { Some(m) } else { None })
         }
         Sensor::Baro => {
-            drive::<BaroSample>(spec, sensor, name, &bus, source, |s| if let Sample::Baro(m) = s { Some(m) } else { None })
+            drive::<BaroSample>(
+                spec,
+                sensor,
+                name,
+                &bus,
+                source,
+                |s| if let Sample::Baro(m) = s { Some(m) } else { None },
+            )
         }
         Sensor::Mag => {
-            drive::<MagSample>(spec, sensor, name, &bus, source, |s| if let Sample::Mag(m) = s { Some(m) } else { None })
+            drive::<MagSample>(
+                spec,
+                sensor,
+                name,
+                &bus,
+                source,
+                |s| if let Sample::Mag(m) = s { Some(m) } else { None },
+            )
         }
     }
 }
@@ -121,25 +141,29 @@ fn drive<M: Message>(
             }
         }
     } else {
-        // paced: sample t goes out at wall time start + (t − t0) / speed; between samples the
-        // driver sleeps until the next one is due, or the next heartbeat
-        let speed = spec.timing.speed.max(1e-6);
-        let heartbeat_ns = ((spec.timing.heartbeat_s * 1e9) as i64).max(1);
+        // paced: sample t goes out when the run's clock reaches it; between samples the driver
+        // sleeps until the next one is due, or the next heartbeat. A restarted driver skips
+        // what fell due while it was down (a live sensor delivers the present, not a backlog).
+        let timing = spec.timing.clone();
+        let heartbeat_ns = ((timing.heartbeat_s * 1e9) as i64).max(1);
+        let stale_after_ns = timing.event_ns(timing.epoch_mono_ns + 500_000_000) - timing.origin_ns;
         let mut pending = next()?;
-        let t0 = pending.map(|m| m.t_ns()).unwrap_or(0);
-        let start = Instant::now();
-        let wall_of = |t: i64| Duration::from_secs_f64(((t - t0) as f64 / 1e9 / speed).max(0.0));
-        let mut last_sent_event = t0;
+        let mut last_sent_event = i64::MIN;
         let mut failed = None;
+        let mut skipped = 0u64;
         let exit = timer_loop(|| {
-            let now = t0 + (start.elapsed().as_secs_f64() * speed * 1e9) as i64;
+            let now = timing.event_ns(mono_ns());
             while let Some(m) = pending.filter(|m| m.t_ns() <= now) {
-                publisher.send(m)?;
-                count += 1;
-                last_t = m.t_ns();
-                last_sent_event = now;
-                if count % CHECKPOINT_EVERY == 0 {
-                    write_checkpoint(&checkpoint, last_t);
+                if resume_after.is_some() && now - m.t_ns() > stale_after_ns {
+                    skipped += 1;
+                } else {
+                    publisher.send(m)?;
+                    count += 1;
+                    last_t = m.t_ns();
+                    last_sent_event = now;
+                    if count % CHECKPOINT_EVERY == 0 {
+                        write_checkpoint(&checkpoint, last_t);
+                    }
                 }
                 pending = match next() {
                     Ok(p) => p,
@@ -150,14 +174,22 @@ fn drive<M: Message>(
                 };
             }
             let Some(due) = pending.map(|m| m.t_ns()) else { return Ok(None) };
-            if now - last_sent_event >= heartbeat_ns && now > last_t {
+            if now.saturating_sub(last_sent_event) >= heartbeat_ns && now > last_t {
                 publisher.send(M::marker(now, 0, flags::HEARTBEAT))?;
                 last_sent_event = now;
+                // a slow sensor is checkpointed at its heartbeats too
+                if last_t > i64::MIN {
+                    write_checkpoint(&checkpoint, last_t);
+                }
             }
-            let wake = due.min(last_sent_event + heartbeat_ns);
-            // (a little past the due time, so the float rounding of `now` cannot wake it early)
-            Ok(Some(wall_of(wake).saturating_sub(start.elapsed()) + Duration::from_micros(20)))
+            let wake = due.min(last_sent_event.saturating_add(heartbeat_ns));
+            // (a little past the due time, so rounding cannot wake it early)
+            let sleep_ns = timing.due_mono_ns(wake) - mono_ns() + 20_000;
+            Ok(Some(Duration::from_nanos(sleep_ns.max(0) as u64)))
         })?;
+        if skipped > 0 {
+            tracing::warn!("{name}: {skipped} samples skipped: they fell due while the driver was down");
+        }
         if let Some(e) = failed {
             return Err(e);
         }

@@ -115,6 +115,25 @@ pub struct Timing {
     pub watermark_budget_ms: f64,
     /// Live: a driver with nothing to send reports progress this often (s of event time).
     pub heartbeat_s: f64,
+    /// Live: the run's clock. Event time `origin_ns` is due at `epoch_mono_ns` on the host's
+    /// monotonic clock, and every later time at `speed` × real time from there, for every
+    /// driver alike (a restarted one rejoins the others' timeline instead of lagging).
+    #[serde(default)]
+    pub epoch_mono_ns: i64,
+    #[serde(default)]
+    pub origin_ns: i64,
+}
+
+impl Timing {
+    /// Monotonic time at which event time `t_ns` is due (live).
+    pub fn due_mono_ns(&self, t_ns: i64) -> i64 {
+        self.epoch_mono_ns + ((t_ns - self.origin_ns) as f64 / self.speed.max(1e-6)) as i64
+    }
+
+    /// Event time on the run's clock at monotonic time `mono_ns` (live).
+    pub fn event_ns(&self, mono_ns: i64) -> i64 {
+        self.origin_ns + ((mono_ns - self.epoch_mono_ns) as f64 * self.speed.max(1e-6)) as i64
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,216 @@
+//! The integration tests' harness: build the real binaries once, start `strapnav run` (or any
+//! strapnav command) from the repository root, each run in its own iceoryx2 prefix and output
+//! folder, and check that a run left nothing behind: no process of it, no shared memory, no
+//! iceoryx2 root folder. A run still going when its test fails is stopped (SIGTERM to the
+//! launcher, which stops its processes) and its files removed, so one failure does not leak
+//! into the next test.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::OnceLock;
+
+/// The repository root (the launcher's working directory: profiles name paths from it).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Where this test binary's profile puts executables (`target/debug` or `target/release`).
+fn profile_dir() -> PathBuf {
+    // target/<dir>/deps/<test binary>
+    let exe = std::env::current_exe().unwrap_or_default();
+    exe.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Build every binary and the outside-consumer example once, in this test binary's profile
+/// (the same artifacts `cargo test` uses, so nothing is built twice), and return their folder.
+pub fn bins() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = profile_dir();
+        let profile = if dir.file_name().is_some_and(|n| n == "release") { "release" } else { "test" };
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        for args in [
+            vec!["build", "--workspace", "--bins"],
+            vec!["build", "--package", "strapnav-msgs", "--example", "nav_listener"],
+        ] {
+            let status = Command::new(&cargo)
+                .args(&args)
+                .args(["--profile", profile])
+                .current_dir(root())
+                .status()
+                .expect("cargo runs"); // ok: a test environment without cargo cannot test anything
+            assert!(status.success(), "cargo {} failed", args.join(" "));
+        }
+        dir
+    })
+}
+
+/// The `strapnav` executable.
+pub fn strapnav() -> PathBuf {
+    bins().join("strapnav")
+}
+
+/// The outside consumer (`shared/msgs/examples/nav_listener.rs`).
+pub fn nav_listener() -> PathBuf {
+    bins().join("examples").join("nav_listener")
+}
+
+/// A fresh output folder for `tag` (removed first).
+pub fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join("strapnav-tests").join(format!("{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temporary folder"); // ok: test set-up
+    d
+}
+
+/// An iceoryx2 prefix no other test or run uses.
+pub fn prefix(tag: &str) -> String {
+    format!("snt_{tag}_{}_", std::process::id())
+}
+
+/// What a finished command printed.
+#[derive(Debug)]
+pub struct Finished {
+    pub status: ExitStatus,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+/// Run a strapnav command to its end (from the repository root).
+pub fn strapnav_cmd(args: &[&str]) -> Finished {
+    let o = Command::new(strapnav()).args(args).current_dir(root()).output().expect("strapnav starts"); // ok: test
+    Finished {
+        status: o.status,
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+    }
+}
+
+/// A `strapnav run` in its own prefix and output folder.
+pub struct Run {
+    pub out: PathBuf,
+    pub prefix: String,
+    child: Option<Child>,
+}
+
+impl Run {
+    /// Start `strapnav run PROFILE --out OUT --set run.prefix=P` plus `args`.
+    pub fn start(tag: &str, profile: &str, args: &[&str]) -> Self {
+        let out = out_dir(tag);
+        let prefix = prefix(tag);
+        let child = Command::new(strapnav())
+            .arg("run")
+            .arg(profile)
+            .arg("--out")
+            .arg(&out)
+            .arg("--set")
+            .arg(format!("run.prefix={prefix}"))
+            .args(args)
+            .current_dir(root())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("strapnav run starts"); // ok: test
+        Self { out, prefix, child: Some(child) }
+    }
+
+    /// Wait for the launcher to exit.
+    pub fn wait(mut self) -> Finished {
+        let child = self.child.take().expect("running"); // ok: a Run is waited for once
+        let o = child.wait_with_output().expect("strapnav run is reaped"); // ok: test
+        Finished {
+            status: o.status,
+            stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+        }
+    }
+
+    /// Start it and wait.
+    pub fn complete(tag: &str, profile: &str, args: &[&str]) -> (PathBuf, String, Finished) {
+        let run = Self::start(tag, profile, args);
+        let (out, prefix) = (run.out.clone(), run.prefix.clone());
+        let done = run.wait();
+        (out, prefix, done)
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        let Some(mut child) = self.child.take() else { return };
+        if let Ok(pid) = i32::try_from(child.id()) {
+            // SAFETY: kill(2) on our own child's pid with a valid signal number
+            unsafe {
+                libc::kill(pid, libc::SIGTERM);
+            }
+        }
+        let _ = child.wait();
+        for pid in processes_of(&self.out) {
+            // SAFETY: as above; a process of this run that outlived its launcher
+            unsafe {
+                libc::kill(pid, libc::SIGKILL);
+            }
+        }
+        for f in shm_files(&self.prefix) {
+            let _ = std::fs::remove_file(f);
+        }
+        let _ = std::fs::remove_dir_all(std::env::temp_dir().join("strapnav").join(&self.prefix));
+    }
+}
+
+/// Processes whose command line names the run's files (the launcher gives each `--run
+/// OUT/run.toml`), found in /proc.
+pub fn processes_of(out: &Path) -> Vec<i32> {
+    let needle = out.join("run.toml").display().to_string();
+    let me = std::process::id() as i32;
+    let mut pids = Vec::new();
+    let Ok(dir) = std::fs::read_dir("/proc") else { return pids };
+    for e in dir.flatten() {
+        let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<i32>().ok()) else { continue };
+        if pid == me {
+            continue;
+        }
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            if String::from_utf8_lossy(&cmd).contains(&needle) {
+                pids.push(pid);
+            }
+        }
+    }
+    pids
+}
+
+/// `/dev/shm` files of a prefix.
+pub fn shm_files(prefix: &str) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    if let Ok(dir) = std::fs::read_dir("/dev/shm") {
+        for e in dir.flatten() {
+            if e.file_name().to_string_lossy().starts_with(prefix) {
+                v.push(e.path());
+            }
+        }
+    }
+    v
+}
+
+/// Nothing of the run is left: no process, no shared memory, no iceoryx2 root folder.
+pub fn assert_clean(out: &Path, prefix: &str) {
+    let procs = processes_of(out);
+    assert!(procs.is_empty(), "processes of the run still alive: {procs:?}");
+    let shm = shm_files(prefix);
+    assert!(shm.is_empty(), "shared memory left behind: {shm:?}");
+    let root = std::env::temp_dir().join("strapnav").join(prefix);
+    assert!(!root.exists(), "iceoryx2 root folder left behind: {}", root.display());
+}
+
+/// A solution file's rows.
+pub fn solution(path: &Path) -> Vec<strapnav_io::SolutionRow> {
+    let reader = strapnav_io::CsvReader::<strapnav_io::SolutionRow>::open(path).expect("solution.csv opens"); // ok: test
+    let (rows, bad) = reader.read_all().expect("solution.csv reads"); // ok: test
+    assert_eq!(bad.bad, 0, "bad rows in {}: {bad:?}", path.display());
+    rows
+}
+
+/// The evaluator's report of a solution against a dataset.
+pub fn evaluate(dataset: &Path, solution: &Path) -> strapnav_eval::Report {
+    let input = strapnav_eval::EvalInput::load(dataset, solution).expect("evaluation input loads"); // ok: test
+    strapnav_eval::evaluate(&input).expect("evaluation runs").0 // ok: test
+}
