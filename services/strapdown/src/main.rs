@@ -118,8 +118,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     Ok(state) => {
                         epoch += 1;
                         ins_pub.send_quiet(convert::ins_to_msg(&state))?;
-                        if is_published(epoch, decimation) {
-                            let sol = solution_for(&strapdown, &state);
+                        if is_published(epoch, decimation)
+                            && let Some(sol) = solution_for(&strapdown, &state)
+                        {
                             sol_pub.send_quiet(convert::solution_to_msg(&sol, state.phase))?;
                         }
                         sent = true;

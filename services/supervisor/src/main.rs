@@ -105,6 +105,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 let dead = nodes.iter().any(|n| !n.alive && n.pid == pid);
                 let successor = nodes.iter().find(|n| n.alive && n.name == name && n.pid != pid);
                 if !dead && successor.is_none() {
+                    let name = if name.is_empty() { "without a node name" } else { name.as_str() };
                     tracing::info!("{}: process {name} (pid {pid}) exited", args.name);
                     continue;
                 }

@@ -68,7 +68,9 @@ fn config(args: &Args) -> Result<Config, Box<dyn std::error::Error>> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
     let cfg = config(&args)?;
-    let node = NodeBuilder::new().config(&cfg).create::<ipc::Service>()?;
+    // a named node: strapnav's supervisor names the processes it sees come and go
+    let node_name: NodeName = "nav_listener".try_into()?;
+    let node = NodeBuilder::new().name(&node_name).config(&cfg).create::<ipc::Service>()?;
     let name: ServiceName = topics::SOLUTION.try_into()?;
 
     // wait (sleeping in a WaitSet, so SIGTERM still ends it) until strapnav has created the topic

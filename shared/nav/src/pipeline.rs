@@ -63,15 +63,19 @@ pub struct Solution {
 }
 
 /// The solution the strapdown publishes at the epoch of `s` (its state, the last applied filter
-/// output's offset and 1-σ); its mode is settled later, from the supervisor.
-pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Solution {
+/// output's offset and 1-σ); its mode is settled later, from the supervisor. None while the
+/// strapdown knows no position yet (no GPS fix before the alignment): there is nothing to say.
+pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
+    if !strapdown.has_position() {
+        return None;
+    }
     let out = strapdown.last_output();
     let (pos, vel, q) = match out {
         Some(o) => strapdown.corrected(s, &o.output_offset),
         None => (s.pos, s.vel_ned, s.q_bn),
     };
     let navigating = matches!(s.phase, InsPhase::Fine | InsPhase::Navigating);
-    Solution {
+    Some(Solution {
         t_ns: s.t_ns,
         pos,
         vel_ned: vel,
@@ -79,7 +83,7 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Solution {
         mode: Mode::Align,
         std_pos_ned: out.filter(|_| navigating).map(|o| o.std_pos_ned),
         std_vel_ned: out.filter(|_| navigating).map(|o| o.std_vel_ned),
-    }
+    })
 }
 
 /// Whether the `epoch`-th accepted IMU sample (1-based) is published under `decimation`.
@@ -174,8 +178,9 @@ impl Pipeline {
     fn on_imu(&mut self, s: &ImuSample) -> Result<(), InputError> {
         let state = self.strapdown.on_imu(s)?;
         self.epoch += 1;
-        if is_published(self.epoch, self.decimation) {
-            let row = solution_for(&self.strapdown, &state);
+        if is_published(self.epoch, self.decimation)
+            && let Some(row) = solution_for(&self.strapdown, &state)
+        {
             self.pending.push_back(row);
         }
         self.ekf.on_ins(&state);

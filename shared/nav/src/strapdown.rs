@@ -433,6 +433,11 @@ impl Strapdown {
         }
     }
 
+    /// Whether the strapdown knows where it is (mechanizing, or holding a GPS fix).
+    pub fn has_position(&self) -> bool {
+        self.mech.is_some() || self.last_gps.is_some()
+    }
+
     fn state(&mut self, t_ns: i64) -> InsState {
         self.seq += 1;
         let (pos, vel, q) = match (&self.mech, &self.last_gps) {

@@ -19,6 +19,9 @@ pub struct Supervisor {
     last_ins_ns: Option<i64>,
     /// mode to return to when a fault clears
     before_fault: Option<Mode>,
+    /// event time of the last transition: transitions never go back in time, even when a
+    /// late input (a fix delayed past a deadline already declared, in live runs) causes one
+    last_change_ns: i64,
     changes: Vec<ModeChange>,
 }
 
@@ -35,6 +38,7 @@ impl Supervisor {
             consecutive_rejections: 0,
             last_ins_ns: None,
             before_fault: None,
+            last_change_ns: i64::MIN,
             changes: Vec::new(),
         }
     }
@@ -49,6 +53,8 @@ impl Supervisor {
     }
 
     fn set(&mut self, t_ns: i64, mode: Mode, reason: Reason) {
+        let t_ns = t_ns.max(self.last_change_ns);
+        self.last_change_ns = t_ns;
         self.mode = mode;
         self.changes.push(ModeChange { t_ns, mode, reason });
     }
@@ -188,5 +194,26 @@ mod tests {
         s.on_gps(&GpsFix::no_fix(200_000_000));
         assert_eq!(s.mode(), Mode::Outage);
         assert_eq!(s.take_changes().last().unwrap().reason, Reason::GpsInvalid);
+    }
+
+    #[test]
+    fn a_fix_arriving_after_its_deadline_was_declared_never_moves_the_mode_back_in_time() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(1.0));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        // the next fix (t = 2 s) is late: the IMU stream reaches 3.5 s first
+        for k in 1..=25 {
+            s.on_ins(&ins(1.0 + k as f64 * 0.1, InsPhase::Navigating));
+        }
+        assert_eq!(s.mode(), Mode::Outage);
+        s.on_gps(&fix(2.0));
+        assert_eq!(s.mode(), Mode::Nav);
+        let changes: Vec<ModeChange> = s.take_changes().collect();
+        for w in changes.windows(2) {
+            assert!(w[1].t_ns >= w[0].t_ns, "{:?} after {:?}", w[1], w[0]);
+        }
+        let back = changes.last().unwrap();
+        assert_eq!((back.mode, back.t_ns), (Mode::Nav, 2_500_000_000), "NAV from the outage's instant on");
     }
 }
