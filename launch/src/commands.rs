@@ -115,6 +115,9 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
         secs,
         summary.imu_samples as f64 / secs.max(1e-9)
     );
+    if let Some(w) = &s.strapdown.imu_rate_mismatch {
+        eprintln!("strapnav: warning: {w}");
+    }
     for b in summary.bad_rows.iter().filter(|b| b.bad > 0) {
         println!("{}: {} bad rows skipped", b.file, b.bad);
     }

@@ -29,6 +29,11 @@ pub struct Process {
     pub max_restarts: u32,
     #[serde(default = "default_delay")]
     pub restart_delay_s: f64,
+    /// Scheduling niceness (0 normal … 19 lowest): where the cores are contended, a process
+    /// with a higher value yields to the navigation (the profiles give the recorder and the
+    /// supervisor 10, so in `--fast` the strapdown–filter loop gets the cores first).
+    #[serde(default)]
+    pub nice: i32,
 }
 
 fn never() -> Restart {
@@ -61,6 +66,10 @@ pub struct RunSection {
     /// iceoryx2 root folder; default: `strapnav/<prefix>` in the temporary directory.
     #[serde(default)]
     pub root: Option<PathBuf>,
+    /// Write latency traces: the IMU driver and the strapdown stamp what they publish on the
+    /// host's monotonic clock (`OUT/imu.trace.csv`, `OUT/strapdown.trace.csv`; benchmarks).
+    #[serde(default)]
+    pub trace: bool,
 }
 
 /// A whole profile.
@@ -141,6 +150,9 @@ impl Profile {
         names.sort();
         if names.windows(2).any(|w| w[0] == w[1]) {
             return Err("two processes share a name".into());
+        }
+        if let Some(p) = self.processes.iter().find(|p| !(0..=19).contains(&p.nice)) {
+            return Err(format!("process {}: nice = {} must be in 0..=19", p.name, p.nice));
         }
         if !self.sources.contains_key(&Sensor::Imu) {
             return Err("[sources.imu] is required".into());

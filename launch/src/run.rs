@@ -34,6 +34,7 @@ pub struct RunOutcome {
 struct Running {
     name: String,
     binary: PathBuf,
+    nice: i32,
     child: Option<Child>,
     restarts: u32,
     restart_at: Option<Instant>,
@@ -183,14 +184,25 @@ fn stop_all(procs: &mut [Running], grace: Duration) {
     }
 }
 
-fn spawn(binary: &Path, run_file: &Path, name: &str, out: &Path) -> Result<Child> {
+fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: &Path) -> Result<Child> {
+    use std::os::unix::process::CommandExt;
     let log = std::fs::File::options()
         .create(true)
         .append(true)
         .open(out.join(format!("{name}.log")))
         .with_context(|| format!("{}: cannot create the log of {name}", out.display()))?;
-    Command::new(binary)
-        .arg("--run")
+    let mut cmd = Command::new(binary);
+    if nice != 0 {
+        // SAFETY: runs in the child between fork and exec and only makes one syscall
+        // (setpriority is async-signal-safe); a failure leaves the default priority
+        unsafe {
+            cmd.pre_exec(move || {
+                libc::setpriority(libc::PRIO_PROCESS, 0, nice);
+                Ok(())
+            });
+        }
+    }
+    cmd.arg("--run")
         .arg(run_file)
         .arg("--name")
         .arg(name)
@@ -251,6 +263,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             // live: the IMU's first sample is due now, the rest at `speed` × real time
             origin_ns: if o.fast { 0 } else { first_imu_time(&profile.sources)? },
             epoch_mono_ns: strapnav_bus::mono_ns(),
+            trace: profile.run.trace,
         },
         date,
         sources: profile.sources.clone(),
@@ -283,6 +296,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         procs.push(Running {
             name: p.name.clone(),
             binary,
+            nice: p.nice,
             child: None,
             restarts: 0,
             restart_at: None,
@@ -371,7 +385,7 @@ fn reference_dataset(sources: &BTreeMap<Sensor, SourceSpec>, out: &Path) -> Resu
 /// have exited cleanly or on SIGINT/SIGTERM.
 fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Path) -> Result<()> {
     for p in procs.iter_mut() {
-        p.child = Some(spawn(&p.binary, run_file, &p.name, out)?);
+        p.child = Some(spawn(&p.binary, run_file, &p.name, p.nice, out)?);
     }
     let policy: BTreeMap<&str, &crate::profile::Process> =
         profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
@@ -381,7 +395,7 @@ fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Pa
             if let Some(at) = p.restart_at {
                 if Instant::now() >= at {
                     p.restart_at = None;
-                    match spawn(&p.binary, run_file, &p.name, out) {
+                    match spawn(&p.binary, run_file, &p.name, p.nice, out) {
                         Ok(c) => {
                             tracing::warn!("restarted {} (restart {})", p.name, p.restarts);
                             p.child = Some(c);

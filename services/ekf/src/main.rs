@@ -91,8 +91,17 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 outputs += 1;
             }
         }
-        // everything up to the low watermark is done (in live mode: whatever arrived)
-        let progress = if fast { merger.low_watermark() } else { i64::MAX - 1 };
+        // done through the low watermark, or up to the first event still queued there (flow
+        // control stopped the loop: its outputs are still to come); live: whatever arrived
+        let progress = if fast {
+            let low = merger.low_watermark();
+            match merger.peek_time() {
+                Some((t, _)) if t <= low => t - 1,
+                _ => low,
+            }
+        } else {
+            i64::MAX - 1
+        };
         tracing::debug!(
             "{}: progress {progress}, next {:?}, finished {}",
             args.name,

@@ -43,6 +43,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let delay_ns = (spec.nav.ekf.correction_delay_s * 1e9).round() as i64;
     let decimation = spec.nav.output.decimation;
     let fast = spec.timing.fast;
+    let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);
     let mut ekf_progress = i64::MIN;
     let mut epoch = 0u64;
     let mut refused = 0u64;
@@ -117,16 +118,28 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 Ev::Imu(s) => match strapdown.on_imu(&convert::imu_from_msg(&s)) {
                     Ok(state) => {
                         epoch += 1;
-                        ins_pub.send_quiet(convert::ins_to_msg(&state))?;
+                        if epoch == 1000
+                            && let Some(w) = &strapdown.stats.imu_rate_mismatch
+                        {
+                            tracing::warn!("{}: {w}", args.name);
+                        }
+                        // the solution first: it is what consumers wait for
                         if is_published(epoch, decimation)
                             && let Some(sol) = solution_for(&strapdown, &state)
                         {
                             sol_pub.send_quiet(convert::solution_to_msg(&sol, state.phase))?;
+                            if let Some(tr) = &mut trace {
+                                tr.sent(sol.t_ns);
+                            }
                         }
+                        ins_pub.send_quiet(convert::ins_to_msg(&state))?;
                         sent = true;
                         if epoch % 16 == 0 {
-                            ins_pub.notify()?;
                             sol_pub.notify()?;
+                            if let Some(tr) = &mut trace {
+                                tr.notified();
+                            }
+                            ins_pub.notify()?;
                         }
                         Ok(())
                     }
@@ -144,8 +157,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             }
         }
         if sent {
-            ins_pub.notify()?;
             sol_pub.notify()?;
+            if let Some(tr) = &mut trace {
+                tr.notified();
+            }
+            ins_pub.notify()?;
         }
         Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
     })?;

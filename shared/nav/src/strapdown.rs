@@ -29,7 +29,13 @@ pub struct StrapdownStats {
     pub stale_outputs_dropped: u64,
     /// Why the World Magnetic Model could not be used (declination then 0 unless configured).
     pub magnetic_model_error: Option<String>,
+    /// Set when the samples arrive at a rate other than `imu.rate_hz` (the alignment's windows
+    /// and the stationary detector are sized from it).
+    pub imu_rate_mismatch: Option<String>,
 }
+
+/// Samples over which the IMU rate is checked against `imu.rate_hz`.
+const RATE_CHECK_SAMPLES: u64 = 200;
 
 /// Deterministic sensor corrections from calibration (paper sec. 1).
 #[derive(Debug, Clone, Copy)]
@@ -304,8 +310,17 @@ impl Strapdown {
             dt = self.nominal_dt;
         }
         self.last_t_ns = Some(s.t_ns);
-        self.first_t_ns.get_or_insert(s.t_ns);
+        let first = *self.first_t_ns.get_or_insert(s.t_ns);
         self.stats.imu_samples += 1;
+        if self.stats.imu_samples == RATE_CHECK_SAMPLES + 1 && self.stats.gaps == 0 {
+            let rate = RATE_CHECK_SAMPLES as f64 / crate::time::dt_s(first, s.t_ns).max(1e-9);
+            let configured = 1.0 / self.nominal_dt;
+            if (rate / configured - 1.0).abs() > 0.25 {
+                self.stats.imu_rate_mismatch = Some(format!(
+                    "IMU samples arrive at {rate:.0} Hz but imu.rate_hz = {configured}: set imu.rate_hz (alignment and stationary detection are sized from it)"
+                ));
+            }
+        }
         let t_ns = s.t_ns;
 
         let w_c = self.cal.gyro(&s.gyro_rad_s);

@@ -119,6 +119,7 @@ fn drive<M: Message>(
     };
     let mut count = 0u64;
     let mut last_t = i64::MIN;
+    let mut trace = crate::trace::Trace::new(spec, name).filter(|_| sensor == Sensor::Imu);
     if spec.timing.fast {
         while let Some(m) = next()? {
             if !publisher.has_credit(1) {
@@ -126,6 +127,9 @@ fn drive<M: Message>(
                 if !publisher.wait_for_credit()? {
                     return Ok(());
                 }
+            }
+            if let Some(tr) = &mut trace {
+                tr.stamp(m.t_ns());
             }
             publisher.send_quiet(m)?;
             count += 1;
@@ -157,6 +161,9 @@ fn drive<M: Message>(
                 if resume_after.is_some() && now - m.t_ns() > stale_after_ns {
                     skipped += 1;
                 } else {
+                    if let Some(tr) = &mut trace {
+                        tr.stamp(m.t_ns());
+                    }
                     publisher.send(m)?;
                     count += 1;
                     last_t = m.t_ns();

@@ -1,6 +1,7 @@
 //! The runtime of a strapnav process: the run file every process reads ([`run`]), the wire ↔
 //! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`]), driver
-//! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]) and the recorder's log ([`log`]).
+//! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]), the recorder's
+//! log ([`log`]) and the opt-in latency trace ([`trace`]).
 
 pub mod convert;
 pub mod driver;
@@ -10,6 +11,7 @@ pub mod log;
 pub mod merge;
 pub mod run;
 pub mod source;
+pub mod trace;
 
 pub use merge::{LiveOrder, Merger};
 pub use run::{RunSpec, Sensor, SourceSpec};

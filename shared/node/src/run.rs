@@ -122,6 +122,9 @@ pub struct Timing {
     pub epoch_mono_ns: i64,
     #[serde(default)]
     pub origin_ns: i64,
+    /// Write latency traces (`OUT/<process>.trace.csv`, see `trace`).
+    #[serde(default)]
+    pub trace: bool,
 }
 
 impl Timing {

@@ -1,0 +1,319 @@
+//! strapnav's pipeline benchmarks, each beside a baseline measured in the same run (absolute
+//! times on shared machines are noise; the ratios are the result):
+//! - latency from an IMU sample published to its corrected solution published (one monotonic
+//!   clock), p50/p99/max, live at 100 Hz and 1 kHz, beside a bare iceoryx2 chain with the same
+//!   processes, topics, hops and rates ([`bare`]);
+//! - CPU of each process over the same live window at 100 Hz, from /proc, beside the bare chain;
+//! - `--fast` replay throughput (IMU samples/s) beside `strapnav solve` on the same dataset.
+//!
+//! `cargo bench -p strapnav-system-tests [-- latency|throughput]` (both by default); the
+//! report is printed as Markdown tables. Nothing here asserts: figures go in the README.
+
+mod bare;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitCode, Stdio};
+use std::time::{Duration, Instant};
+use strapnav_system_tests::{Run, out_dir, processes_of, root, shm_files, strapnav};
+
+const PROFILE: &str = "tests/profiles/bench.toml";
+/// Event time of the bench scenario (s) and the live window the CPU is measured over (s from
+/// the start), away from start-up and shutdown.
+const DURATION_S: f64 = 60.0;
+const CPU_WINDOW_S: (f64, f64) = (10.0, 50.0);
+/// Latencies of the first seconds (start-up, handshakes) are left out.
+const SKIP_S: f64 = 2.0;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().is_some_and(|a| a == "--role") {
+        return match bare::RoleArgs::parse(&args[1..]).map_err(Into::into).and_then(|a| bare::role(&a)) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("bare role: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    let picked: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let want = |k: &str| picked.is_empty() || picked.iter().any(|p| p.as_str() == k);
+    let _ = strapnav_system_tests::bins();
+    if want("latency") {
+        latency_and_cpu();
+    }
+    if want("throughput") {
+        throughput();
+    }
+    ExitCode::SUCCESS
+}
+
+// ---------------------------------------------------------------------------------------------
+// live: latency and CPU
+
+struct Live {
+    /// latency percentiles (µs): p50, p99, max; and the number of samples
+    lat: (f64, f64, f64, usize),
+    /// CPU % per process name over the window
+    cpu: Vec<(String, f64)>,
+}
+
+fn latency_and_cpu() {
+    let mut rows = Vec::new();
+    let mut cpu100 = None;
+    for rate in [100u32, 1000] {
+        let ours = live_strapnav(rate);
+        let bare = live_bare(rate);
+        if rate == 100 {
+            cpu100 = Some((ours.cpu.clone(), bare.cpu.clone()));
+        }
+        rows.push((rate, ours, bare));
+    }
+    println!("\n### Latency, IMU sample published → corrected solution published (µs, live, 1× real time)\n");
+    println!("| IMU rate | pipeline p50 / p99 / max | bare chain p50 / p99 / max | ratio p50 / p99 | samples |");
+    println!("|---|---|---|---|---|");
+    for (rate, o, b) in &rows {
+        println!(
+            "| {rate} Hz | {:.0} / {:.0} / {:.0} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {} / {} |",
+            o.lat.0,
+            o.lat.1,
+            o.lat.2,
+            b.lat.0,
+            b.lat.1,
+            b.lat.2,
+            o.lat.0 / b.lat.0,
+            o.lat.1 / b.lat.1,
+            o.lat.3,
+            b.lat.3
+        );
+    }
+    if let Some((ours, bare)) = cpu100 {
+        println!(
+            "\n### CPU per process at 100 Hz (% of one core, {:.0}–{:.0} s of the run)\n",
+            CPU_WINDOW_S.0, CPU_WINDOW_S.1
+        );
+        println!("| process | pipeline | bare chain | ratio |");
+        println!("|---|---|---|---|");
+        let (mut so, mut sb) = (0.0, 0.0);
+        for name in bare::ROLES {
+            let o = ours.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>();
+            let b = bare.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>();
+            so += o;
+            sb += b;
+            println!("| {name} | {o:.2} | {b:.2} | {:.2} |", o / b);
+        }
+        println!("| **all** | {so:.2} | {sb:.2} | {:.2} |", so / sb);
+    }
+}
+
+fn scenario_args(rate: u32) -> Vec<String> {
+    let mut a = vec!["--speed".to_string(), "1".into(), "--set".into(), "run.trace=true".into()];
+    if rate != 100 {
+        a.push("--set".into());
+        a.push(format!("nav.imu.rate_hz={rate}"));
+        for s in ["imu", "gps", "baro", "mag"] {
+            a.push("--set".into());
+            a.push(format!("sources.{s}.scenario=tests/scenarios/bench_{rate}hz.toml"));
+        }
+    }
+    a
+}
+
+fn live_strapnav(rate: u32) -> Live {
+    let args = scenario_args(rate);
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let started = Instant::now();
+    let run = Run::start(&format!("bench-live-{rate}"), PROFILE, &argv);
+    let out = run.out.clone();
+    let cpu = cpu_window(started, || named(&out));
+    let done = run.wait();
+    if !done.status.success() {
+        eprintln!("strapnav run failed:\n{}", done.stderr);
+    }
+    Live { lat: latency(&out), cpu }
+}
+
+fn named(out: &Path) -> Vec<(String, i32)> {
+    processes_of(out)
+        .into_iter()
+        .filter_map(|pid| {
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+            let parts: Vec<String> = cmd.split(|b| *b == 0).map(|p| String::from_utf8_lossy(p).into_owned()).collect();
+            let i = parts.iter().position(|p| p == "--name")?;
+            Some((parts.get(i + 1)?.clone(), pid))
+        })
+        .collect()
+}
+
+fn live_bare(rate: u32) -> Live {
+    let out = out_dir(&format!("bench-bare-{rate}"));
+    let prefix = format!("snb_{rate}_{}_", std::process::id());
+    let root_dir = std::env::temp_dir().join("strapnav").join(&prefix);
+    let exe = std::env::current_exe().unwrap_or_default();
+    let started = Instant::now();
+    // the sources start 1.5 s after the roles are spawned (a schedule, as strapnav's epoch)
+    let epoch_ns = mono_ns() + 1_500_000_000;
+    let mut children: Vec<(String, Child)> = Vec::new();
+    for role in bare::ROLES {
+        let a = bare::RoleArgs {
+            role: role.into(),
+            prefix: prefix.clone(),
+            root: root_dir.display().to_string(),
+            imu_rate_hz: rate,
+            epoch_ns,
+            duration_s: DURATION_S,
+            out: out.display().to_string(),
+        };
+        match Command::new(&exe).args(a.to_args()).stdout(Stdio::null()).spawn() {
+            Ok(c) => children.push((role.to_string(), c)),
+            Err(e) => eprintln!("bare role {role}: {e}"),
+        }
+    }
+    let pids: Vec<(String, i32)> = children.iter().map(|(n, c)| (n.clone(), c.id() as i32)).collect();
+    let cpu = cpu_window(started, || pids.clone());
+    for (name, mut c) in children {
+        match c.wait() {
+            Ok(s) if s.success() => {}
+            other => eprintln!("bare role {name} ended: {other:?}"),
+        }
+    }
+    for f in shm_files(&prefix) {
+        let _ = std::fs::remove_file(f);
+    }
+    let _ = std::fs::remove_dir_all(&root_dir);
+    Live { lat: latency(&out), cpu }
+}
+
+/// CPU % per process between two instants of the run (from /proc/<pid>/stat).
+fn cpu_window(started: Instant, pids: impl Fn() -> Vec<(String, i32)>) -> Vec<(String, f64)> {
+    let at = |s: f64| started + Duration::from_secs_f64(s);
+    std::thread::sleep(at(CPU_WINDOW_S.0).saturating_duration_since(Instant::now()));
+    let first: Vec<(String, i32, u64, Instant)> =
+        pids().into_iter().filter_map(|(n, p)| Some((n, p, ticks(p)?, Instant::now()))).collect();
+    std::thread::sleep(at(CPU_WINDOW_S.1).saturating_duration_since(Instant::now()));
+    // SAFETY: sysconf has no preconditions
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+    first
+        .into_iter()
+        .filter_map(|(n, p, t0, i0)| {
+            let t1 = ticks(p)?;
+            Some((n, (t1 - t0) as f64 / hz / i0.elapsed().as_secs_f64() * 100.0))
+        })
+        .collect()
+}
+
+/// utime + stime of a process (clock ticks).
+fn ticks(pid: i32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
+}
+
+fn read_trace(path: &Path) -> Vec<(i64, i64)> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let (a, b) = l.split_once(',')?;
+            Some((a.parse().ok()?, b.parse().ok()?))
+        })
+        .collect()
+}
+
+/// p50, p99, max (µs) of solution stamp − IMU stamp, matched by event time.
+fn latency(out: &Path) -> (f64, f64, f64, usize) {
+    let imu: HashMap<i64, i64> = read_trace(&out.join("imu.trace.csv")).into_iter().collect();
+    let sol = read_trace(&out.join("strapdown.trace.csv"));
+    let t0 = sol.first().map_or(0, |s| s.0);
+    let mut lat: Vec<f64> = sol
+        .iter()
+        .filter(|(t, _)| (*t - t0) as f64 / 1e9 >= SKIP_S)
+        .filter_map(|(t, m)| imu.get(t).map(|i| (m - i) as f64 / 1e3))
+        .collect();
+    lat.sort_by(f64::total_cmp);
+    if lat.is_empty() {
+        eprintln!("no latency samples in {}", out.display());
+        return (f64::NAN, f64::NAN, f64::NAN, 0);
+    }
+    let q = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
+    (q(0.5), q(0.99), lat[lat.len() - 1], lat.len())
+}
+
+fn mono_ns() -> i64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes the timespec we own
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec * 1_000_000_000 + ts.tv_nsec
+}
+
+// ---------------------------------------------------------------------------------------------
+// --fast throughput
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn throughput() {
+    let data = out_dir("bench-dataset");
+    let sim = Command::new(strapnav())
+        .args(["sim", "--scenario", "paper", "--seed", "1", "--out"])
+        .arg(&data)
+        .current_dir(root())
+        .output();
+    if !sim.is_ok_and(|o| o.status.success()) {
+        eprintln!("strapnav sim failed");
+        return;
+    }
+    let samples = std::fs::read_to_string(data.join("imu.csv"))
+        .map(|t| t.lines().filter(|l| !l.starts_with('#') && !l.starts_with("t_s")).count())
+        .unwrap_or(0) as f64;
+    const REPEATS: usize = 3;
+    let solve_out = out_dir("bench-solve");
+    let solve: Vec<f64> = (0..REPEATS)
+        .map(|_| {
+            let t = Instant::now();
+            let _ = Command::new(strapnav()).arg("solve").arg(&data).arg("--out").arg(&solve_out).output();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let solve_rate = samples / median(solve);
+    println!("\n### `--fast` replay throughput (paper dataset, {samples} IMU samples, median of {REPEATS})\n");
+    println!("| configuration | whole command, samples/s | pipeline only, samples/s | × solve |");
+    println!("|---|---|---|---|");
+    println!("| `strapnav solve` (in-process core) | {solve_rate:.0} | – | 1.00 |");
+    for delay in ["0.05", "0.2", "1.0"] {
+        let (mut whole, mut pipe) = (Vec::new(), Vec::new());
+        for _ in 0..REPEATS {
+            let set_delay = format!("nav.ekf.correction_delay_s={delay}");
+            let dataset = data.display().to_string();
+            let args =
+                ["--fast", "--dataset", dataset.as_str(), "--set", "run.trace=true", "--set", set_delay.as_str()];
+            let t = Instant::now();
+            let (out, _, done) = Run::complete("bench-fast", "launch/replay.toml", &args);
+            whole.push(t.elapsed().as_secs_f64());
+            if !done.status.success() {
+                eprintln!("run --fast failed:\n{}", done.stderr);
+            }
+            pipe.push(pipeline_s(&out));
+        }
+        let (w, p) = (samples / median(whole), samples / median(pipe));
+        let what = if delay == "0.05" { "default".to_string() } else { "set".to_string() };
+        println!(
+            "| `strapnav run --fast`, correction delay D = {delay} s ({what}) | {w:.0} | {p:.0} | {:.2} / {:.2} |",
+            w / solve_rate,
+            p / solve_rate
+        );
+    }
+}
+
+/// First IMU sample published to last solution published (s).
+fn pipeline_s(out: &PathBuf) -> f64 {
+    let imu = read_trace(&out.join("imu.trace.csv"));
+    let sol = read_trace(&out.join("strapdown.trace.csv"));
+    match (imu.first(), sol.last()) {
+        (Some(a), Some(b)) => (b.1 - a.1) as f64 / 1e9,
+        _ => f64::NAN,
+    }
+}
