@@ -2,7 +2,7 @@
 //! no navigation in it. Each role is this bench binary started again with `--role NAME`.
 //! Every topic is a publish-subscribe service with an event service of the same name; a
 //! publisher notifies after it sends; a subscriber sleeps in a WaitSet on its listeners and
-//! drains the ones that fired. The
+//! drains them all on each wake-up, as strapnav's bus does. The
 //! sources sleep in a WaitSet until their next sample is due on a shared epoch, like strapnav's
 //! drivers. Message types are strapnav's, so the copies are the same size.
 //!
@@ -146,8 +146,9 @@ impl<M: Message> In<M> {
         })
     }
 
-    /// Everything queued: the times received.
+    /// Drain the listener, then the queue: the times received.
     fn drain(&self, got: &mut Vec<i64>) -> Result<(), Err> {
+        self.listener.try_wait(|_| {})?;
         while let Some(s) = self.subscriber.receive()? {
             got.push(s.t_ns());
         }
@@ -211,8 +212,10 @@ fn source<M: Message>(a: &RoleArgs, node: &Node<ipc::Service>, rate_hz: u32, tra
     Ok(())
 }
 
-/// Sleep on the listeners until the run's end (plus a second); after each wake-up drain the
-/// listeners that fired (the iceoryx2 idiom) and call `on_wake`, which reads every queue.
+/// Sleep on the listeners until the run's end (plus a second), calling `on_wake` (which
+/// drains every listener and queue) after each wake-up. Draining every listener, not only the
+/// ones that fired, measured faster here: a notification that lands between the wake-up and
+/// the reads is cleared with the data it announced instead of waking the process again.
 fn sink(
     a: &RoleArgs,
     listeners: &[&Listener<ipc::Service>],
@@ -224,21 +227,10 @@ fn sink(
         guards.push(ws.attach_deadline(*l, Duration::from_millis(100))?);
     }
     let stop = a.epoch_ns + ((a.duration_s + 1.0) * 1e9) as i64;
-    let mut fired = vec![false; listeners.len()];
     while mono_ns() < stop {
-        let r = ws.wait_and_process_once(|id| {
-            for (k, g) in guards.iter().enumerate() {
-                fired[k] |= id.has_event_from(g);
-            }
-            CallbackProgression::Continue
-        })?;
+        let r = ws.wait_and_process_once(|_| CallbackProgression::Continue)?;
         if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
             break;
-        }
-        for (l, f) in listeners.iter().zip(fired.iter_mut()) {
-            if std::mem::take(f) {
-                l.try_wait(|_| {})?;
-            }
         }
         on_wake()?;
     }

@@ -52,58 +52,90 @@ fn main() -> ExitCode {
 // live: latency and CPU
 
 struct Live {
-    /// latency percentiles (µs): p50, p99, max; and the number of samples
-    lat: (f64, f64, f64, usize),
+    /// latencies (µs)
+    lat: Vec<f64>,
     /// CPU % per process name over the window
     cpu: Vec<(String, f64)>,
 }
+
+/// Rounds per IMU rate: the pipeline and the bare chain alternate, so a change in the
+/// machine's load touches both; latencies are pooled over the rounds, CPU averaged.
+const ROUNDS: usize = 2;
 
 fn latency_and_cpu() {
     let mut rows = Vec::new();
     let mut cpu100 = None;
     for rate in [100u32, 1000] {
-        let ours = live_strapnav(rate);
-        let bare = live_bare(rate);
+        let (mut ours, mut bare) = (Vec::new(), Vec::new());
+        for _ in 0..ROUNDS {
+            ours.push(live_strapnav(rate));
+            bare.push(live_bare(rate));
+        }
+        let (ours, bare) = (pool(ours), pool(bare));
         if rate == 100 {
             cpu100 = Some((ours.cpu.clone(), bare.cpu.clone()));
         }
         rows.push((rate, ours, bare));
     }
-    println!("\n### Latency, IMU sample published → corrected solution published (µs, live, 1× real time)\n");
+    println!(
+        "\n### Latency, IMU sample published → corrected solution published (µs, live, 1× real time, {ROUNDS} rounds)\n"
+    );
     println!("| IMU rate | pipeline p50 / p99 / max | bare chain p50 / p99 / max | ratio p50 / p99 | samples |");
     println!("|---|---|---|---|---|");
     for (rate, o, b) in &rows {
+        let (o, b) = (stats(&o.lat), stats(&b.lat));
         println!(
             "| {rate} Hz | {:.0} / {:.0} / {:.0} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {} / {} |",
-            o.lat.0,
-            o.lat.1,
-            o.lat.2,
-            b.lat.0,
-            b.lat.1,
-            b.lat.2,
-            o.lat.0 / b.lat.0,
-            o.lat.1 / b.lat.1,
-            o.lat.3,
-            b.lat.3
+            o.0,
+            o.1,
+            o.2,
+            b.0,
+            b.1,
+            b.2,
+            o.0 / b.0,
+            o.1 / b.1,
+            o.3,
+            b.3
         );
     }
     if let Some((ours, bare)) = cpu100 {
         println!(
-            "\n### CPU per process at 100 Hz (% of one core, {:.0}–{:.0} s of the run)\n",
+            "\n### CPU per process at 100 Hz (% of one core, {:.0}–{:.0} s of each run, mean of {ROUNDS})\n",
             CPU_WINDOW_S.0, CPU_WINDOW_S.1
         );
         println!("| process | pipeline | bare chain | ratio |");
         println!("|---|---|---|---|");
         let (mut so, mut sb) = (0.0, 0.0);
         for name in bare::ROLES {
-            let o = ours.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>();
-            let b = bare.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>();
+            let o = ours.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>() / ROUNDS as f64;
+            let b = bare.iter().filter(|(n, _)| n == name).map(|(_, c)| c).sum::<f64>() / ROUNDS as f64;
             so += o;
             sb += b;
             println!("| {name} | {o:.2} | {b:.2} | {:.2} |", o / b);
         }
         println!("| **all** | {so:.2} | {sb:.2} | {:.2} |", so / sb);
     }
+}
+
+/// The rounds' latencies pooled and their CPU readings collected.
+fn pool(runs: Vec<Live>) -> Live {
+    let mut all = Live { lat: Vec::new(), cpu: Vec::new() };
+    for r in runs {
+        all.lat.extend(r.lat);
+        all.cpu.extend(r.cpu);
+    }
+    all
+}
+
+/// p50, p99, max (µs) and the count.
+fn stats(lat: &[f64]) -> (f64, f64, f64, usize) {
+    let mut v = lat.to_vec();
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN, 0);
+    }
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    (q(0.5), q(0.99), v[v.len() - 1], v.len())
 }
 
 fn scenario_args(rate: u32) -> Vec<String> {
@@ -221,23 +253,20 @@ fn read_trace(path: &Path) -> Vec<(i64, i64)> {
         .collect()
 }
 
-/// p50, p99, max (µs) of solution stamp − IMU stamp, matched by event time.
-fn latency(out: &Path) -> (f64, f64, f64, usize) {
+/// Solution stamp − IMU stamp (µs), matched by event time, the first seconds left out.
+fn latency(out: &Path) -> Vec<f64> {
     let imu: HashMap<i64, i64> = read_trace(&out.join("imu.trace.csv")).into_iter().collect();
     let sol = read_trace(&out.join("strapdown.trace.csv"));
     let t0 = sol.first().map_or(0, |s| s.0);
-    let mut lat: Vec<f64> = sol
+    let lat: Vec<f64> = sol
         .iter()
         .filter(|(t, _)| (*t - t0) as f64 / 1e9 >= SKIP_S)
         .filter_map(|(t, m)| imu.get(t).map(|i| (m - i) as f64 / 1e3))
         .collect();
-    lat.sort_by(f64::total_cmp);
     if lat.is_empty() {
         eprintln!("no latency samples in {}", out.display());
-        return (f64::NAN, f64::NAN, f64::NAN, 0);
     }
-    let q = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
-    (q(0.5), q(0.99), lat[lat.len() - 1], lat.len())
+    lat
 }
 
 fn mono_ns() -> i64 {
