@@ -39,12 +39,13 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let fast = spec.timing.fast;
     let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = out.ack_listener();
-    let mut listeners = Vec::new();
-    listeners.extend(ack.as_deref());
-    listeners.extend(ins.as_ref().map(|s| s.listener()));
-    listeners.extend(gps.as_ref().map(|s| s.listener()));
-    listeners.extend(baro.as_ref().map(|s| s.listener()));
-    listeners.extend(mag.as_ref().map(|s| s.listener()));
+    let mut inputs = Vec::new();
+    inputs.extend(ins.as_ref().map(|s| s.listener()));
+    inputs.extend(gps.as_ref().map(|s| s.listener()));
+    inputs.extend(baro.as_ref().map(|s| s.listener()));
+    inputs.extend(mag.as_ref().map(|s| s.listener()));
+    let mut listeners: Vec<_> = ack.as_deref().into_iter().collect();
+    listeners.extend(&inputs);
     let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
         feed(ins.as_ref(), merger, 0, Ev::Ins)?;
         feed(gps.as_ref(), merger, 1, Ev::Gps)?;
@@ -60,7 +61,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut progress_sent = i64::MIN;
     let mut refused = 0u64;
     let mut outputs = 0u64;
-    event_loop(&listeners, Duration::from_millis(100), None, || {
+    // live, the acknowledgements serve the handshake only: the loop waits on the inputs
+    let waits = if fast { &listeners } else { &inputs };
+    event_loop(waits, Duration::from_millis(100), None, || {
         drain(&mut merger)?;
         loop {
             // flow control: one event gives at most a few outputs

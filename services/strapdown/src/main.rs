@@ -51,13 +51,14 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
 
     let ack_ins = ins_pub.ack_listener();
     let ack_sol = sol_pub.ack_listener();
-    let mut listeners = vec![ekf.listener()];
+    let mut inputs = vec![ekf.listener()];
+    inputs.extend(imu.as_ref().map(|s| s.listener()));
+    inputs.extend(gps.as_ref().map(|s| s.listener()));
+    inputs.extend(baro.as_ref().map(|s| s.listener()));
+    inputs.extend(mag.as_ref().map(|s| s.listener()));
+    let mut listeners = inputs.clone();
     listeners.extend(ack_ins.as_deref());
     listeners.extend(ack_sol.as_deref());
-    listeners.extend(imu.as_ref().map(|s| s.listener()));
-    listeners.extend(gps.as_ref().map(|s| s.listener()));
-    listeners.extend(baro.as_ref().map(|s| s.listener()));
-    listeners.extend(mag.as_ref().map(|s| s.listener()));
 
     let drain = |merger: &mut Merger<Ev>, strapdown: &mut Strapdown, ekf_progress: &mut i64| -> anyhow::Result<()> {
         feed(imu.as_ref(), merger, 0, Ev::Imu)?;
@@ -86,7 +87,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
 
     let mut failure: Option<anyhow::Error> = None;
-    event_loop(&listeners, Duration::from_millis(100), None, || {
+    // live, the acknowledgements serve the handshake only: the loop waits on the inputs
+    let waits = if fast { &listeners } else { &inputs };
+    event_loop(waits, Duration::from_millis(100), None, || {
         if let Err(e) = drain(&mut merger, &mut strapdown, &mut ekf_progress) {
             failure = Some(e);
             return Ok(Flow::Stop);

@@ -46,11 +46,12 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let fast = spec.timing.fast;
     let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = mode_pub.ack_listener();
-    let mut listeners = Vec::new();
-    listeners.extend(ack.as_deref());
-    listeners.extend(ins.as_ref().map(|s| s.listener()));
-    listeners.extend(gps.as_ref().map(|s| s.listener()));
-    listeners.extend(ekf.as_ref().map(|s| s.listener()));
+    let mut inputs = Vec::new();
+    inputs.extend(ins.as_ref().map(|s| s.listener()));
+    inputs.extend(gps.as_ref().map(|s| s.listener()));
+    inputs.extend(ekf.as_ref().map(|s| s.listener()));
+    let mut listeners: Vec<_> = ack.as_deref().into_iter().collect();
+    listeners.extend(&inputs);
     let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
         feed(ins.as_ref(), merger, 0, Ev::Ins)?;
         feed(gps.as_ref(), merger, 1, Ev::Gps)?;
@@ -65,7 +66,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut alive: BTreeMap<i32, String> = BTreeMap::new();
     let mut last_t = i64::MIN;
     let mut last_sweep = std::time::Instant::now();
-    event_loop(&listeners, Duration::from_millis(100), Some(Duration::from_secs(1)), || {
+    // live, the acknowledgements serve the handshake only: the loop waits on the inputs
+    let waits = if fast { &listeners } else { &inputs };
+    event_loop(waits, Duration::from_millis(100), Some(Duration::from_secs(1)), || {
         drain(&mut merger)?;
         loop {
             if fast && !mode_pub.has_credit(4) {

@@ -13,6 +13,8 @@
 //! | ekf | an output per 10th ins and per gps/baro/mag sample | ins, gps, baro, mag |
 //! | supervisor | – | gps, ins, ekf |
 //! | recorder | – | all eight |
+//!
+//! The recorder and the supervisor run at niceness 10, as in strapnav's launch profiles.
 
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
@@ -237,7 +239,18 @@ fn sink(
     Ok(())
 }
 
+/// Niceness per role, as the launch profiles give strapnav's processes (the recorder and the
+/// supervisor yield the cores to the navigation), so the comparison is like for like.
+fn nice(role: &str) -> i32 {
+    if matches!(role, "recorder" | "supervisor") { 10 } else { 0 }
+}
+
 pub fn role(a: &RoleArgs) -> Result<(), Err> {
+    let n = nice(&a.role);
+    if n != 0 {
+        // SAFETY: setpriority on this process, no memory involved
+        unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, n) };
+    }
     let node = node(a)?;
     match a.role.as_str() {
         "imu" => source::<m::ImuSample>(a, &node, a.imu_rate_hz, true),

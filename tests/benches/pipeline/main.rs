@@ -17,7 +17,10 @@ use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 use strapnav_system_tests::{Run, out_dir, processes_of, root, shm_files, strapnav};
 
-const PROFILE: &str = "tests/profiles/bench.toml";
+/// Live runs replay a simulated one-minute dataset (`tests/scenarios/bench_<rate>hz.toml`)
+/// at 1× real time: the drivers then cost what a device driver costs (a record read and
+/// published), not a simulation of the vehicle.
+const PROFILE: &str = "launch/replay.toml";
 /// Event time of the bench scenario (s) and the live window the CPU is measured over (s from
 /// the start), away from start-up and shutdown.
 const DURATION_S: f64 = 60.0;
@@ -66,9 +69,10 @@ fn latency_and_cpu() {
     let mut rows = Vec::new();
     let mut cpu100 = None;
     for rate in [100u32, 1000] {
+        let data = dataset(rate);
         let (mut ours, mut bare) = (Vec::new(), Vec::new());
         for _ in 0..ROUNDS {
-            ours.push(live_strapnav(rate));
+            ours.push(live_strapnav(rate, &data));
             bare.push(live_bare(rate));
         }
         let (ours, bare) = (pool(ours), pool(bare));
@@ -138,21 +142,34 @@ fn stats(lat: &[f64]) -> (f64, f64, f64, usize) {
     (q(0.5), q(0.99), v[v.len() - 1], v.len())
 }
 
-fn scenario_args(rate: u32) -> Vec<String> {
-    let mut a = vec!["--speed".to_string(), "1".into(), "--set".into(), "run.trace=true".into()];
-    if rate != 100 {
-        a.push("--set".into());
-        a.push(format!("nav.imu.rate_hz={rate}"));
-        for s in ["imu", "gps", "baro", "mag"] {
-            a.push("--set".into());
-            a.push(format!("sources.{s}.scenario=tests/scenarios/bench_{rate}hz.toml"));
-        }
+/// The bench dataset of `rate`, simulated once.
+fn dataset(rate: u32) -> PathBuf {
+    let dir = out_dir(&format!("bench-data-{rate}"));
+    let scenario = format!("tests/scenarios/bench_{rate}hz.toml");
+    let sim = Command::new(strapnav())
+        .args(["sim", "--scenario", scenario.as_str(), "--seed", "3", "--out"])
+        .arg(&dir)
+        .current_dir(root())
+        .output();
+    if !sim.is_ok_and(|o| o.status.success()) {
+        eprintln!("strapnav sim --scenario {scenario} failed");
     }
-    a
+    dir
 }
 
-fn live_strapnav(rate: u32) -> Live {
-    let args = scenario_args(rate);
+fn live_strapnav(rate: u32, data: &Path) -> Live {
+    let args = [
+        "--dataset".to_string(),
+        data.display().to_string(),
+        "--speed".into(),
+        "1".into(),
+        "--set".into(),
+        "run.trace=true".into(),
+        "--set".into(),
+        "nav.align.duration_s=20".into(),
+        "--set".into(),
+        format!("nav.imu.rate_hz={rate}"),
+    ];
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = Instant::now();
     let run = Run::start(&format!("bench-live-{rate}"), PROFILE, &argv);
