@@ -158,7 +158,8 @@ impl<M: Message> In<M> {
     }
 }
 
-fn mono_ns() -> i64 {
+/// CLOCK_MONOTONIC (ns), the clock strapnav's traces use.
+pub fn mono_ns() -> i64 {
     let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: clock_gettime writes the timespec we own
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };

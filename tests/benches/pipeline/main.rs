@@ -201,7 +201,7 @@ fn live_bare(rate: u32) -> Live {
     let exe = std::env::current_exe().unwrap_or_default();
     let started = Instant::now();
     // the sources start 1.5 s after the roles are spawned (a schedule, as strapnav's epoch)
-    let epoch_ns = mono_ns() + 1_500_000_000;
+    let epoch_ns = bare::mono_ns() + 1_500_000_000;
     let mut children: Vec<(String, Child)> = Vec::new();
     for role in bare::ROLES {
         let a = bare::RoleArgs {
@@ -284,13 +284,6 @@ fn latency(out: &Path) -> Vec<f64> {
         eprintln!("no latency samples in {}", out.display());
     }
     lat
-}
-
-fn mono_ns() -> i64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes the timespec we own
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec * 1_000_000_000 + ts.tv_nsec
 }
 
 // ---------------------------------------------------------------------------------------------
