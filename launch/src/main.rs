@@ -2,6 +2,7 @@
 
 mod commands;
 mod echo;
+mod procs;
 mod profile;
 mod progress;
 mod run;
