@@ -3,6 +3,23 @@
 use super::ports::AckSub;
 use super::*;
 
+/// A topic's publish-subscribe and event services.
+pub(crate) type Services<M> =
+    (PortFactory<ipc::Service, M, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>);
+
+/// How a topic's services are sized.
+pub(crate) struct Shape {
+    /// each subscriber's queue (messages)
+    buffer: usize,
+    /// subscribers and listeners (and, for the acknowledgement topic, publishers)
+    ports: usize,
+    nodes: usize,
+    /// drop the oldest when a queue is full (live) instead of holding the publisher back
+    safe_overflow: bool,
+    /// a data topic: at most MAX_PUBLISHERS publishers, and an event when one dies
+    dead_event: bool,
+}
+
 /// A process's connection to the run's bus.
 pub struct Bus {
     pub(crate) node: Node<ipc::Service>,
@@ -89,94 +106,50 @@ impl Bus {
         Ok(bus)
     }
 
-    #[allow(clippy::type_complexity)]
-    fn ack_service(
-        &self,
-    ) -> Result<
-        (PortFactory<ipc::Service, Ack, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>),
-        BusError,
-    > {
-        let name: ServiceName = topics::ACK.try_into().map_err(|e| BusError::Topic {
-            topic: topics::ACK,
-            what: "name the service",
-            message: format!("{e:?}"),
-        })?;
-        let pubsub = self
-            .node
-            .service_builder(&name)
-            .publish_subscribe::<Ack>()
-            .history_size(0)
-            .subscriber_max_buffer_size(256)
-            .subscriber_max_borrowed_samples(4)
-            .max_publishers(32)
-            .max_subscribers(32)
-            .max_nodes(32)
-            .enable_safe_overflow(true)
-            .open_or_create()
-            .map_err(|e| BusError::Topic {
-                topic: topics::ACK,
-                what: "open the ack service",
-                message: format!("{e:?}"),
-            })?;
-        let event = self
-            .node
-            .service_builder(&name)
-            .event()
-            .max_notifiers(32)
-            .max_listeners(32)
-            .max_nodes(32)
-            .open_or_create()
-            .map_err(|e| BusError::Topic {
-                topic: topics::ACK,
-                what: "open the ack event service",
-                message: format!("{e:?}"),
-            })?;
-        Ok((pubsub, event))
+    /// The acknowledgement topic: every process of the run publishes and subscribes it.
+    fn ack_service(&self) -> Result<Services<Ack>, BusError> {
+        self.open_services::<Ack>(Shape { buffer: 256, ports: 32, nodes: 32, safe_overflow: true, dead_event: false })
     }
 
-    fn service<M: Message>(
-        &self,
-    ) -> Result<
-        (PortFactory<ipc::Service, M, ()>, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>),
-        BusError,
-    > {
-        let name: ServiceName = M::TOPIC.try_into().map_err(|e| BusError::Topic {
-            topic: M::TOPIC,
-            what: "name the service",
-            message: format!("{e:?}"),
-        })?;
+    /// A data topic of the run.
+    fn service<M: Message>(&self) -> Result<Services<M>, BusError> {
+        self.open_services::<M>(Shape {
+            buffer: BUFFER,
+            ports: MAX_SUBSCRIBERS,
+            nodes: MAX_NODES,
+            safe_overflow: !self.lossless,
+            dead_event: true,
+        })
+    }
+
+    /// The publish-subscribe service of `M` and the event service of the same name.
+    fn open_services<M: Message>(&self, shape: Shape) -> Result<Services<M>, BusError> {
+        let err = |what: &'static str| move |e: String| BusError::Topic { topic: M::TOPIC, what, message: e };
+        let name: ServiceName = M::TOPIC.try_into().map_err(|e| err("name the service")(format!("{e:?}")))?;
+        let publishers = if shape.dead_event { MAX_PUBLISHERS } else { shape.ports };
         let pubsub = self
             .node
             .service_builder(&name)
             .publish_subscribe::<M>()
             .history_size(0)
-            .subscriber_max_buffer_size(BUFFER)
+            .subscriber_max_buffer_size(shape.buffer)
             .subscriber_max_borrowed_samples(4)
-            .max_publishers(MAX_PUBLISHERS)
-            .max_subscribers(MAX_SUBSCRIBERS)
-            .max_nodes(MAX_NODES)
-            .enable_safe_overflow(!self.lossless)
+            .max_publishers(publishers)
+            .max_subscribers(shape.ports)
+            .max_nodes(shape.nodes)
+            .enable_safe_overflow(shape.safe_overflow)
             .open_or_create()
-            .map_err(|e| BusError::Topic {
-                topic: M::TOPIC,
-                what: "open the publish-subscribe service",
-                message: format!("{e:?}"),
-            })?;
-        // same name, event pattern: who sent what, and who died
-        let event = self
+            .map_err(|e| err("open the publish-subscribe service")(format!("{e:?}")))?;
+        // same name, event pattern: who sent what (and, for data topics, who died)
+        let builder = self
             .node
             .service_builder(&name)
             .event()
-            .max_notifiers(MAX_PUBLISHERS * 2)
-            .max_listeners(MAX_SUBSCRIBERS)
-            .max_nodes(MAX_NODES)
-            .notifier_dead_event(EV_NOTIFIER_DEAD)
-            .open_or_create()
-            .map_err(|e| BusError::Topic {
-                topic: M::TOPIC,
-                what: "open the event service",
-                message: format!("{e:?}"),
-            })?;
+            .max_notifiers(publishers * 2)
+            .max_listeners(shape.ports)
+            .max_nodes(shape.nodes);
+        let builder = if shape.dead_event { builder.notifier_dead_event(EV_NOTIFIER_DEAD) } else { builder };
+        let event = builder.open_or_create().map_err(|e| err("open the event service")(format!("{e:?}")))?;
         Ok((pubsub, event))
     }
 
