@@ -230,4 +230,15 @@ mod tests {
         let e = Profile::load(&shipped("paper.toml"), &["run.colour=1".to_string()]).unwrap_err().to_string();
         assert!(e.contains("paper.toml") && e.contains("colour"), "{e}");
     }
+
+    #[test]
+    fn the_shipped_profiles_let_the_recorder_and_supervisor_yield_and_a_bad_niceness_is_refused() {
+        let (p, _) = Profile::load(&shipped("replay.toml"), &[]).unwrap();
+        let nice = |n: &str| p.processes.iter().find(|x| x.name == n).map(|x| x.nice);
+        assert_eq!((nice("recorder"), nice("supervisor"), nice("strapdown")), (Some(10), Some(10), Some(0)));
+        let mut bad = p.clone();
+        bad.processes[0].nice = 25;
+        let e = bad.check().unwrap_err();
+        assert!(e.contains("nice = 25"), "{e}");
+    }
 }
