@@ -7,7 +7,7 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
 use strapnav_node::convert;
-use strapnav_node::inbox::{clock_ns, feed, warn_lost};
+use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{LiveOrder, Merger, Sensor};
 
@@ -22,16 +22,15 @@ enum Ev {
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
-    let has = |s: Sensor| spec.sources.contains_key(&s);
     let ins: Option<Sub<m::InsState>> = Some(bus.subscriber()?);
-    let gps: Option<Sub<m::GpsFix>> = has(Sensor::Gps).then(|| bus.subscriber()).transpose()?;
-    let baro: Option<Sub<m::BaroSample>> = has(Sensor::Baro).then(|| bus.subscriber()).transpose()?;
-    let mag: Option<Sub<m::MagSample>> = has(Sensor::Mag).then(|| bus.subscriber()).transpose()?;
+    let gps: Option<Sub<m::GpsFix>> = sensor_subscriber(&bus, &spec, Sensor::Gps)?;
+    let baro: Option<Sub<m::BaroSample>> = sensor_subscriber(&bus, &spec, Sensor::Baro)?;
+    let mag: Option<Sub<m::MagSample>> = sensor_subscriber(&bus, &spec, Sensor::Mag)?;
     let mut out: Pub<m::EkfOutput> = bus.publisher(spec.expected(m::topics::EKF))?;
 
     let mut merger: Merger<Ev> = Merger::new(4);
     for (k, s) in [Sensor::Gps, Sensor::Baro, Sensor::Mag].iter().enumerate() {
-        if !has(*s) {
+        if !spec.sources.contains_key(s) {
             merger.end(k + 1);
         }
     }

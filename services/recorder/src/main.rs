@@ -6,6 +6,7 @@ use core::time::Duration;
 use strapnav_bus::{Bus, BusError, Flow, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_node::Sensor;
+use strapnav_node::inbox::sensor_subscriber;
 use strapnav_node::log::LogWriter;
 
 /// Record one subscriber's messages; true once its END arrived.
@@ -39,11 +40,10 @@ fn lost_on<M: Message>(sub: &Option<Sub<M>>) -> Option<(&'static str, u64)> {
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
-    let has = |s: Sensor| spec.sources.contains_key(&s);
-    let imu: Option<Sub<m::ImuSample>> = has(Sensor::Imu).then(|| bus.subscriber()).transpose()?;
-    let gps: Option<Sub<m::GpsFix>> = has(Sensor::Gps).then(|| bus.subscriber()).transpose()?;
-    let baro: Option<Sub<m::BaroSample>> = has(Sensor::Baro).then(|| bus.subscriber()).transpose()?;
-    let mag: Option<Sub<m::MagSample>> = has(Sensor::Mag).then(|| bus.subscriber()).transpose()?;
+    let imu: Option<Sub<m::ImuSample>> = sensor_subscriber(&bus, &spec, Sensor::Imu)?;
+    let gps: Option<Sub<m::GpsFix>> = sensor_subscriber(&bus, &spec, Sensor::Gps)?;
+    let baro: Option<Sub<m::BaroSample>> = sensor_subscriber(&bus, &spec, Sensor::Baro)?;
+    let mag: Option<Sub<m::MagSample>> = sensor_subscriber(&bus, &spec, Sensor::Mag)?;
     let ins: Option<Sub<m::InsState>> = Some(bus.subscriber()?);
     let ekf: Option<Sub<m::EkfOutput>> = Some(bus.subscriber()?);
     let sol: Option<Sub<m::NavSolution>> = Some(bus.subscriber()?);

@@ -9,7 +9,7 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::pipeline::{is_published, solution_for};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_node::convert;
-use strapnav_node::inbox::{feed, warn_lost};
+use strapnav_node::inbox::{feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{Merger, Sensor};
 
@@ -24,18 +24,17 @@ enum Ev {
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
-    let has = |s: Sensor| spec.sources.contains_key(&s);
-    let imu: Option<Sub<m::ImuSample>> = has(Sensor::Imu).then(|| bus.subscriber()).transpose()?;
-    let gps: Option<Sub<m::GpsFix>> = has(Sensor::Gps).then(|| bus.subscriber()).transpose()?;
-    let baro: Option<Sub<m::BaroSample>> = has(Sensor::Baro).then(|| bus.subscriber()).transpose()?;
-    let mag: Option<Sub<m::MagSample>> = has(Sensor::Mag).then(|| bus.subscriber()).transpose()?;
+    let imu: Option<Sub<m::ImuSample>> = sensor_subscriber(&bus, &spec, Sensor::Imu)?;
+    let gps: Option<Sub<m::GpsFix>> = sensor_subscriber(&bus, &spec, Sensor::Gps)?;
+    let baro: Option<Sub<m::BaroSample>> = sensor_subscriber(&bus, &spec, Sensor::Baro)?;
+    let mag: Option<Sub<m::MagSample>> = sensor_subscriber(&bus, &spec, Sensor::Mag)?;
     let ekf: Sub<m::EkfOutput> = bus.subscriber()?;
     let mut ins_pub: Pub<m::InsState> = bus.publisher(spec.expected(m::topics::INS))?;
     let mut sol_pub: Pub<m::NavSolution> = bus.publisher(spec.expected(m::topics::SOLUTION))?;
 
     let mut merger: Merger<Ev> = Merger::new(4);
     for (k, s) in Sensor::ALL.iter().enumerate() {
-        if !has(*s) {
+        if !spec.sources.contains_key(s) {
             merger.end(k);
         }
     }

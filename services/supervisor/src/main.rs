@@ -9,7 +9,7 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::supervisor::Supervisor;
 use strapnav_node::convert;
-use strapnav_node::inbox::{clock_ns, feed, warn_lost};
+use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{LiveOrder, Merger, Sensor};
 
@@ -32,7 +32,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
     let ins: Option<Sub<m::InsState>> = Some(bus.subscriber()?);
-    let gps: Option<Sub<m::GpsFix>> = spec.sources.contains_key(&Sensor::Gps).then(|| bus.subscriber()).transpose()?;
+    let gps: Option<Sub<m::GpsFix>> = sensor_subscriber(&bus, &spec, Sensor::Gps)?;
     // the filter's outputs: after GPS at equal time (they answer it)
     let ekf: Option<Sub<m::EkfOutput>> = Some(bus.subscriber()?);
     let mut mode_pub: Pub<m::ModeChange> = bus.publisher(spec.expected(m::topics::MODE))?;

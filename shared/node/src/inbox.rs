@@ -2,8 +2,8 @@
 //! end-of-stream and heartbeat messages become the merger's end and watermark, and each data
 //! message is stamped with its arrival on the process's monotonic clock (live mode's budget).
 
-use crate::Merger;
-use strapnav_bus::{BusError, Sub};
+use crate::{Merger, RunSpec, Sensor};
+use strapnav_bus::{Bus, BusError, Sub};
 use strapnav_msgs::{Message, flags};
 
 /// Monotonic time since this process first asked (ns): the live mode's latency budget clock.
@@ -11,6 +11,11 @@ pub fn clock_ns() -> u64 {
     static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
     let ns = START.get_or_init(std::time::Instant::now).elapsed().as_nanos();
     u64::try_from(ns).unwrap_or(u64::MAX)
+}
+
+/// A subscriber of `sensor`'s stream, when the run has that sensor (None otherwise).
+pub fn sensor_subscriber<M: Message>(bus: &Bus, spec: &RunSpec, sensor: Sensor) -> Result<Option<Sub<M>>, BusError> {
+    spec.sources.contains_key(&sensor).then(|| bus.subscriber()).transpose()
 }
 
 /// Drain one subscriber (if the process has it) into the merger as stream `k`; returns how
