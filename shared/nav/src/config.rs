@@ -116,6 +116,10 @@ pub struct AlignConfig {
     pub settle_s: f64,
     /// Largest speed of a stationary vehicle (m/s), from GPS when present, else the INS.
     pub speed_max_m_s: f64,
+    /// Without GPS the INS speed is only known to its filter 1-σ: the speed test then also
+    /// passes within this many σ (a stop reached during an outage shows the INS's own
+    /// velocity error as speed; the IMU tests still have to see the vehicle still).
+    pub speed_sigmas: f64,
     /// Heading used when there is no magnetometer (deg, true).
     pub heading_without_mag_deg: f64,
     /// Initial attitude 1-σ after coarse alignment: tilt, heading (deg).
@@ -199,6 +203,9 @@ pub struct NhcConfig {
     /// 1-σ of the lateral and vertical body velocity (m/s): suspension, slip, road.
     pub sigma_lateral_m_s: f64,
     pub sigma_vertical_m_s: f64,
+    /// Body pitch on the suspension per m/s² of longitudinal acceleration (deg per m/s²;
+    /// about 2°/g for a car): the vertical constraint's σ widens by speed × that angle.
+    pub pitch_per_accel_deg_s2: f64,
     /// Point of the constraint (rear axle centre) in body FRD relative to the IMU (m).
     pub lever_arm_m: [f64; 3],
     /// Below this speed the constraint is left to the zero-velocity update (m/s).
@@ -337,6 +344,7 @@ impl Default for AlignConfig {
             accel_shift_max_m_s2: 0.05,
             settle_s: 1.0,
             speed_max_m_s: 0.5,
+            speed_sigmas: 3.0,
             heading_without_mag_deg: 0.0,
             tilt_sigma_deg: 1.0,
             heading_sigma_deg: 5.0,
@@ -392,6 +400,7 @@ impl Default for NhcConfig {
             enabled: true,
             sigma_lateral_m_s: 0.1,
             sigma_vertical_m_s: 0.1,
+            pitch_per_accel_deg_s2: 0.2,
             lever_arm_m: [0.0; 3],
             min_speed_m_s: 1.0,
         }
@@ -517,6 +526,9 @@ impl NavConfig {
         }
         if !(self.align.duration_s >= 0.0 && self.align.coarse_s > 0.0 && self.align.window_s > 0.0) {
             return bad("align.duration_s must be ≥ 0, align.coarse_s and align.window_s > 0".into());
+        }
+        if !(self.align.speed_sigmas >= 0.0 && self.nhc.pitch_per_accel_deg_s2 >= 0.0) {
+            return bad("align.speed_sigmas and nhc.pitch_per_accel_deg_s2 must be ≥ 0".into());
         }
         if self.align.coarse_s > self.align.duration_s && self.align.duration_s > 0.0 {
             return bad(format!(

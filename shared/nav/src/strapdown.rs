@@ -326,14 +326,19 @@ impl Strapdown {
         let w_c = self.cal.gyro(&s.gyro_rad_s);
         let f_c = self.cal.accel(&s.accel_m_s2);
         // speed: from GPS when a recent fix has a velocity (horizontal: the vertical is noisier),
-        // else from the INS; with neither (GPS gone before the INS exists) the last verdict
-        // holds, since missing information is no evidence of motion and the IMU test still
-        // sees a start; and if GPS never gave a velocity, the IMU test alone decides
+        // else from the INS, as small as its filter 1-σ lets it be known (during an outage the
+        // INS's velocity error grows to metres per second, and a stop must still be seen);
+        // with neither (GPS gone before the INS exists) the last verdict holds, since missing
+        // information is no evidence of motion and the IMU test still sees a start; and if
+        // GPS never gave a velocity, the IMU test alone decides
         let speed_max = self.cfg.align.speed_max_m_s;
         let speed_small = match self.gps_present(t_ns).and_then(|g| g.vel_ned_m_s) {
             Some(v) => v.xy().norm() < speed_max,
             None => match &self.mech {
-                Some(m) => m.state.vel_ned.xy().norm() < speed_max,
+                Some(m) => {
+                    let sigma = self.last_output.as_ref().map_or(0.0, |o| o.std_vel_ned.xy().norm());
+                    m.state.vel_ned.xy().norm() < speed_max.max(self.cfg.align.speed_sigmas * sigma)
+                }
                 None if self.gps_velocity_seen => self.speed_small,
                 None => true,
             },

@@ -168,6 +168,48 @@ fn an_outage_switches_to_prediction_and_the_covariance_grows() {
     );
 }
 
+/// The largest horizontal position change of the solution over [t0, t1] (m) and its speed at t1.
+fn creep(sol: &[strapnav_nav::pipeline::Solution], t0: f64, t1: f64) -> (f64, f64) {
+    let at = |t: f64| sol.iter().find(|x| x.t_ns as f64 / 1e9 >= t).expect("a solution");
+    let p0 = at(t0).pos;
+    let moved = sol
+        .iter()
+        .filter(|x| (t0..=t1).contains(&(x.t_ns as f64 / 1e9)))
+        .map(|x| strapnav_earth::geodesy::ned_difference(&p0, &x.pos).xy().norm())
+        .fold(0.0, f64::max);
+    (moved, at(t1).vel_ned.xy().norm())
+}
+
+#[test]
+fn a_stop_reached_during_an_outage_holds_the_car_still() {
+    // the paper's drive to its stop (braking to 0 at 474 s), parked 40 s, GPS gone from 450 to 500 s
+    let mut s = drive_until(474.0);
+    s.vehicle.segments.push(strapnav_sim::scenario::Segment {
+        duration_s: 40.0,
+        speed_mps: 0.0,
+        turn_deg: 0.0,
+        grade_pct: None,
+        bank_deg: None,
+    });
+    s.vehicle.end_s = 514.0;
+    s.gps.outages = vec![[450.0, 500.0]];
+    let run = simulate(&s, 71);
+    let (sol, stats) = solve(&run, &NavConfig::default());
+    assert!(stats.ekf.zupt_fused > 0, "{:?}", stats.ekf);
+    // the INS velocity error at the stop is the outage's own; still, once the IMU is quiet the
+    // stop is seen and the position holds (what moves it is the filter taking back part of
+    // the drift before the stop: velocity and position errors are correlated)
+    let (moved, speed) = creep(&sol, 480.0, 499.0);
+    assert!(moved < 0.5 && speed < 0.05, "parked in the outage: moved {moved:.2} m, speed {speed:.3} m/s");
+    // and the speed test is what makes it: trusting the INS speed as if it were exact, the
+    // stop goes unseen and the solution drives away
+    let mut strict = NavConfig::default();
+    strict.align.speed_sigmas = 0.0;
+    let (sol, _) = solve(&run, &strict);
+    let (moved_strict, _) = creep(&sol, 480.0, 499.0);
+    assert!(moved_strict > 3.0, "without the σ allowance: moved {moved_strict:.2} m");
+}
+
 #[test]
 fn a_100_m_gps_jump_is_rejected() {
     let s = drive_until(560.0);

@@ -29,6 +29,7 @@ use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
 use std::collections::VecDeque;
 use strapnav_earth::atmosphere::altitude_from_pressure;
 use strapnav_earth::earth_rate_ned;
+use strapnav_earth::gravity::normal_gravity;
 
 use strapnav_earth::geodesy::ned_difference;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
@@ -111,6 +112,8 @@ pub struct Ekf {
     next_predict_ns: i64,
     acc: Accum,
     last_mean_w_b: Vector3<f64>,
+    /// mean specific force over the last prediction interval (NED, m/s²)
+    last_mean_f_ned: Vector3<f64>,
     ins: Option<InsState>,
     /// corrections sent and not yet seen applied: (apply at, seq, correction)
     pending: VecDeque<(i64, u64, InsCorrection)>,
@@ -148,6 +151,7 @@ impl Ekf {
             next_predict_ns: 0,
             acc: Accum::default(),
             last_mean_w_b: Vector3::zeros(),
+            last_mean_f_ned: Vector3::zeros(),
             ins: None,
             pending: VecDeque::new(),
             late_counted: None,
@@ -307,6 +311,7 @@ impl Ekf {
         }
         self.t_p = t_ns;
         self.last_mean_w_b = w_b;
+        self.last_mean_f_ned = f_ned;
         self.acc = Accum::default();
         self.stats.predictions += 1;
         if let Err(e) = check_covariance(&self.p) {
@@ -396,13 +401,19 @@ impl Ekf {
             self.stats.zupt_rejected += u64::from(r);
         } else if self.cfg.nhc.enabled && speed > self.cfg.nhc.min_speed_m_s {
             let n = &self.cfg.nhc;
+            // the body pitches on its suspension when the car speeds up or brakes, so its
+            // velocity leaves the body x axis by about V·k·a (rad): widen the vertical σ by it
+            let g_ned = Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
+            let a_long = (c_bn.transpose() * (self.last_mean_f_ned + g_ned)).x;
+            let pitch = n.pitch_per_accel_deg_s2.to_radians() * a_long.abs();
+            let sigma_vertical = n.sigma_vertical_m_s.hypot(speed * pitch);
             let obs = aiding::vehicle::nhc(
                 &c_bn,
                 &s.vel_ned,
                 &self.last_mean_w_b,
                 &Vector3::from(n.lever_arm_m),
                 n.sigma_lateral_m_s,
-                n.sigma_vertical_m_s,
+                sigma_vertical,
             );
             let (f, r) = self.fuse(&obs, 5.0);
             self.stats.nhc_fused += u64::from(f);
