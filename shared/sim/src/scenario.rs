@@ -595,6 +595,20 @@ mod tests {
     }
 
     #[test]
+    fn every_shipped_scenario_file_loads_and_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenarios");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                Scenario::load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 4, "{n} scenario files in {dir:?}");
+    }
+
+    #[test]
     fn a_file_needs_only_what_differs() {
         let s = Scenario::from_toml("[gps]\nrate_hz = 5\n[start]\nlat_deg = 10.0\n", "x.toml").unwrap();
         assert_eq!(s.gps.rate_hz, 5);
