@@ -1,0 +1,169 @@
+//! Sensor sections: the IMU's rates, calibration and stochastic model, GPS, barometer and
+//! magnetometer.
+
+use serde::{Deserialize, Serialize};
+
+/// `[imu]`: rates, deterministic calibration and the stochastic model (paper Tables 1, 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImuConfig {
+    /// Nominal rate (Hz): the first interval's length and the stale/gap thresholds.
+    pub rate_hz: f64,
+    /// An interval longer than this (s) is a gap: integrated with the nominal length, counted.
+    pub max_gap_s: f64,
+    /// Deterministic calibration applied first (paper sec. 1): bias, scale factor.
+    pub gyro_bias_rad_s: [f64; 3],
+    pub gyro_scale_factor: [f64; 3],
+    pub accel_bias_m_s2: [f64; 3],
+    pub accel_scale_factor: [f64; 3],
+    /// Angle random walk (deg/√s) and rate random walk (deg/s/√s), per axis.
+    pub gyro_white_deg_sqrt_s: [f64; 3],
+    pub gyro_bias_walk_deg_s_sqrt_s: [f64; 3],
+    /// Velocity random walk (m/s/√s) and bias random walk (m/s²/√s), per axis.
+    pub accel_white_m_s_sqrt_s: [f64; 3],
+    pub accel_bias_walk_m_s2_sqrt_s: [f64; 3],
+    /// Initial 1-σ of the gyro bias after the coarse alignment's estimate (rad/s).
+    pub gyro_bias_sigma_rad_s: f64,
+    /// Initial 1-σ of the accelerometer biases (m/s²), per axis: of the size of Table 1's.
+    /// A parked vehicle cannot tell a horizontal bias from a tilt; these priors decide how the
+    /// filter splits the two.
+    pub accel_bias_sigma_m_s2: [f64; 3],
+    /// Initial 1-σ of the gyro scale-factor errors (fraction).
+    pub gyro_scale_sigma: [f64; 3],
+}
+
+/// `[gps]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GpsConfig {
+    /// No valid fix for this long (s) is an outage (paper: 1 Hz receiver; 1.5 periods).
+    pub timeout_s: f64,
+    /// A fix reporting worse horizontal accuracy (m) is not used and counts as missing.
+    pub max_hacc_m: f64,
+    /// Antenna position in body FRD relative to the IMU (m).
+    pub lever_arm_m: [f64; 3],
+    /// Accuracies used when a fix does not report them (1-σ m, m, m/s).
+    pub default_hacc_m: f64,
+    pub default_vacc_m: f64,
+    pub default_sacc_m_s: f64,
+    /// Share of the position error variance that is time-correlated (Gauss-Markov state).
+    pub correlated_fraction: f64,
+    /// Correlation time of the horizontal position error (s).
+    pub correlation_time_s: f64,
+    /// Correlation time of the vertical position error (s).
+    pub vertical_correlation_time_s: f64,
+    /// Innovation gate (σ) and consecutive rejections before the filter re-anchors to GPS.
+    pub gate_sigma: f64,
+    pub reset_after_rejections: u32,
+    /// Use GPS velocity.
+    pub use_velocity: bool,
+    /// Fuse GPS height while navigating. Receivers' height errors wander for minutes; fused
+    /// while parked (the alignment) they anchor the barometer's height reference, fused while
+    /// driving their running mean would become relative height error (default off: the
+    /// barometer carries the relative height).
+    pub height_while_navigating: bool,
+}
+
+/// `[baro]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BaroConfig {
+    pub enabled: bool,
+    /// Height noise 1-σ per sample (m): BMP180 0.03 hPa ≈ 0.25 m.
+    pub noise_m: f64,
+    /// Random walk of the baro bias (m/√s): weather and drift.
+    pub bias_walk_m_sqrt_s: f64,
+    pub gate_sigma: f64,
+}
+
+/// `[mag]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MagConfig {
+    pub enabled: bool,
+    /// Heading 1-σ of one fused sample (deg). The TCM2-50 gives 1.0° level, 1.5° tilted, but
+    /// its error after calibration (soft iron, the car's own field) is a slowly varying 1–2°,
+    /// not white noise: fused at 1 Hz as if white, it needs σ ≈ 1.5° × √(10 s correlation)
+    /// ≈ 4–5° to carry no more information than it has.
+    pub heading_sigma_deg: f64,
+    /// Declination (deg, east positive); `None`: World Magnetic Model at the dataset's place and date.
+    pub declination_deg: Option<f64>,
+    /// Hard/soft-iron calibration (Gebre-Egziabher ellipsoid fit): m_cal = soft · (m − hard).
+    pub hard_iron_ut: [f64; 3],
+    pub soft_iron: [[f64; 3]; 3],
+    /// Estimate the residual hard iron online (three filter states).
+    pub estimate_hard_iron: bool,
+    pub hard_iron_sigma_ut: f64,
+    pub gate_sigma: f64,
+    /// Fuse at most this often (Hz).
+    pub max_rate_hz: f64,
+}
+
+impl Default for ImuConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            max_gap_s: 0.1,
+            gyro_bias_rad_s: [0.0; 3],
+            gyro_scale_factor: [0.0; 3],
+            accel_bias_m_s2: [0.0; 3],
+            accel_scale_factor: [0.0; 3],
+            gyro_white_deg_sqrt_s: [9.79e-4, 1.3e-2, 7.9e-4],
+            gyro_bias_walk_deg_s_sqrt_s: [8.4e-3, 8.71e-3, 8.555e-3],
+            accel_white_m_s_sqrt_s: [6.14e-4, 7.34e-4, 2.18e-3],
+            accel_bias_walk_m_s2_sqrt_s: [6.48e-4, 5.73e-4, 1.94e-3],
+            gyro_bias_sigma_rad_s: 0.01,
+            accel_bias_sigma_m_s2: [0.01, 0.01, 0.1],
+            gyro_scale_sigma: [0.08, 0.02, 0.03],
+        }
+    }
+}
+
+impl Default for GpsConfig {
+    fn default() -> Self {
+        Self {
+            timeout_s: 1.5,
+            max_hacc_m: 15.0,
+            lever_arm_m: [0.0; 3],
+            default_hacc_m: 3.0,
+            default_vacc_m: 5.0,
+            default_sacc_m_s: 0.2,
+            correlated_fraction: 0.9,
+            correlation_time_s: 60.0,
+            vertical_correlation_time_s: 60.0,
+            gate_sigma: 5.0,
+            reset_after_rejections: 5,
+            use_velocity: true,
+            height_while_navigating: false,
+        }
+    }
+}
+
+impl Default for BaroConfig {
+    fn default() -> Self {
+        Self { enabled: true, noise_m: 0.3, bias_walk_m_sqrt_s: 0.02, gate_sigma: 5.0 }
+    }
+}
+
+impl Default for MagConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            heading_sigma_deg: 4.0,
+            declination_deg: None,
+            hard_iron_ut: [0.0; 3],
+            soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            estimate_hard_iron: true,
+            hard_iron_sigma_ut: 2.0,
+            gate_sigma: 4.0,
+            max_rate_hz: 1.0,
+        }
+    }
+}
+
+impl GpsConfig {
+    /// Correlation time of the GPS position error per NED axis (s).
+    pub fn correlation_times(&self) -> [f64; 3] {
+        [self.correlation_time_s, self.correlation_time_s, self.vertical_correlation_time_s]
+    }
+}

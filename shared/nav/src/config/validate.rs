@@ -1,0 +1,74 @@
+//! Values the core relies on, checked once when a configuration is read or overridden.
+
+// validation writes `!(x > 0.0)` on purpose: a NaN must fail it
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::{ConfigError, NavConfig};
+
+impl NavConfig {
+    /// Check values the core relies on.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
+        if !(self.imu.rate_hz > 0.0 && self.imu.rate_hz <= 10_000.0) {
+            return bad(format!("imu.rate_hz = {} must be in (0, 10000]", self.imu.rate_hz));
+        }
+        if !(self.align.duration_s >= 0.0 && self.align.coarse_s > 0.0 && self.align.window_s > 0.0) {
+            return bad("align.duration_s must be ≥ 0, align.coarse_s and align.window_s > 0".into());
+        }
+        if !(self.align.speed_sigmas >= 0.0 && self.nhc.pitch_per_accel_deg_s2 >= 0.0) {
+            return bad("align.speed_sigmas and nhc.pitch_per_accel_deg_s2 must be ≥ 0".into());
+        }
+        if self.align.coarse_s > self.align.duration_s && self.align.duration_s > 0.0 {
+            return bad(format!(
+                "align.coarse_s = {} exceeds align.duration_s = {}",
+                self.align.coarse_s, self.align.duration_s
+            ));
+        }
+        if !(self.ekf.predict_interval_s > 0.0 && self.ekf.predict_interval_s <= 1.0) {
+            return bad("ekf.predict_interval_s must be in (0, 1]".into());
+        }
+        let d = self.ekf.correction_delay_s;
+        if !(d > 0.0 && d <= 1.0) {
+            return bad(format!(
+                "ekf.correction_delay_s = {d} must be in (0, 1] (the strapdown needs at least one IMU period)"
+            ));
+        }
+        if d * self.imu.rate_hz < 1.0 {
+            return bad(format!("ekf.correction_delay_s = {d} is shorter than one IMU period"));
+        }
+        if !(self.gps.timeout_s > 0.0
+            && self.gps.correlation_time_s > 0.0
+            && self.gps.vertical_correlation_time_s > 0.0)
+        {
+            return bad("gps.timeout_s and the gps correlation times must be > 0".into());
+        }
+        if !(0.0..=0.99).contains(&self.gps.correlated_fraction) {
+            return bad("gps.correlated_fraction must be in [0, 0.99]".into());
+        }
+        if self.output.decimation == 0 {
+            return bad("output.decimation must be ≥ 1".into());
+        }
+        let positive = [
+            ("gps.gate_sigma", self.gps.gate_sigma),
+            ("baro.noise_m", self.baro.noise_m),
+            ("baro.gate_sigma", self.baro.gate_sigma),
+            ("mag.heading_sigma_deg", self.mag.heading_sigma_deg),
+            ("mag.gate_sigma", self.mag.gate_sigma),
+            ("mag.max_rate_hz", self.mag.max_rate_hz),
+            ("nhc.sigma_lateral_m_s", self.nhc.sigma_lateral_m_s),
+            ("nhc.sigma_vertical_m_s", self.nhc.sigma_vertical_m_s),
+            ("zupt.velocity_sigma_m_s", self.zupt.velocity_sigma_m_s),
+            ("zupt.rate_sigma_deg_s", self.zupt.rate_sigma_deg_s),
+            ("gps.default_hacc_m", self.gps.default_hacc_m),
+            ("gps.default_vacc_m", self.gps.default_vacc_m),
+            ("gps.default_sacc_m_s", self.gps.default_sacc_m_s),
+            ("supervisor.imu_stale_s", self.supervisor.imu_stale_s),
+        ];
+        for (name, v) in positive {
+            if !(v > 0.0) {
+                return bad(format!("{name} = {v} must be > 0"));
+            }
+        }
+        Ok(())
+    }
+}

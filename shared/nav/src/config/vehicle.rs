@@ -1,0 +1,104 @@
+//! Vehicle sections: stationary alignment and detection, the non-holonomic constraint and the
+//! zero-velocity and zero-rate updates.
+
+use serde::{Deserialize, Serialize};
+
+/// `[align]`: stationary alignment (paper sec. 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlignConfig {
+    /// Duration of the stationary alignment (s); the paper's is 6 min.
+    pub duration_s: f64,
+    /// Motion before this much alignment (s) restarts it; after, it ends the alignment early
+    /// and navigation begins (a driver rarely waits the full six minutes).
+    pub min_duration_s: f64,
+    /// Averaging time of the coarse levelling and azimuth at its start (s).
+    pub coarse_s: f64,
+    /// Stationary detector: window (s), std of |f| (m/s²) and of each gyro (deg/s) inside it.
+    pub window_s: f64,
+    pub accel_std_max_m_s2: f64,
+    pub gyro_std_max_deg_s: f64,
+    /// Largest shift of the window's mean specific force from the stop's (m/s²): catches a
+    /// smooth pull-away before it shows as vibration.
+    pub accel_shift_max_m_s2: f64,
+    /// Time the readings must hold still before a stop is declared (s).
+    pub settle_s: f64,
+    /// Largest speed of a stationary vehicle (m/s), from GPS when present, else the INS.
+    pub speed_max_m_s: f64,
+    /// Without GPS the INS speed is only known to its filter 1-σ: the speed test then also
+    /// passes within this many σ (a stop reached during an outage shows the INS's own
+    /// velocity error as speed; the IMU tests still have to see the vehicle still).
+    pub speed_sigmas: f64,
+    /// Heading used when there is no magnetometer (deg, true).
+    pub heading_without_mag_deg: f64,
+    /// Initial attitude 1-σ after coarse alignment: tilt, heading (deg).
+    pub tilt_sigma_deg: f64,
+    pub heading_sigma_deg: f64,
+}
+
+/// `[nhc]`: non-holonomic constraint of a car (no sideslip, no vertical body velocity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NhcConfig {
+    /// Off for vehicles that slide or fly.
+    pub enabled: bool,
+    /// 1-σ of the lateral and vertical body velocity (m/s): suspension, slip, road.
+    pub sigma_lateral_m_s: f64,
+    pub sigma_vertical_m_s: f64,
+    /// Body pitch on the suspension per m/s² of longitudinal acceleration (deg per m/s²;
+    /// about 2°/g for a car): the vertical constraint's σ widens by speed × that angle.
+    pub pitch_per_accel_deg_s2: f64,
+    /// Point of the constraint (rear axle centre) in body FRD relative to the IMU (m).
+    pub lever_arm_m: [f64; 3],
+    /// Below this speed the constraint is left to the zero-velocity update (m/s).
+    pub min_speed_m_s: f64,
+}
+
+/// `[zupt]`: zero-velocity and zero-rate updates when stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZuptConfig {
+    pub enabled: bool,
+    pub velocity_sigma_m_s: f64,
+    /// Zero-rate update 1-σ of the mean rate over one filter step (deg/s).
+    pub rate_sigma_deg_s: f64,
+}
+
+impl Default for AlignConfig {
+    fn default() -> Self {
+        Self {
+            duration_s: 360.0,
+            min_duration_s: 60.0,
+            coarse_s: 10.0,
+            window_s: 0.5,
+            accel_std_max_m_s2: 0.25,
+            gyro_std_max_deg_s: 1.0,
+            accel_shift_max_m_s2: 0.05,
+            settle_s: 1.0,
+            speed_max_m_s: 0.5,
+            speed_sigmas: 3.0,
+            heading_without_mag_deg: 0.0,
+            tilt_sigma_deg: 1.0,
+            heading_sigma_deg: 5.0,
+        }
+    }
+}
+
+impl Default for NhcConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            sigma_lateral_m_s: 0.1,
+            sigma_vertical_m_s: 0.1,
+            pitch_per_accel_deg_s2: 0.2,
+            lever_arm_m: [0.0; 3],
+            min_speed_m_s: 1.0,
+        }
+    }
+}
+
+impl Default for ZuptConfig {
+    fn default() -> Self {
+        Self { enabled: true, velocity_sigma_m_s: 0.02, rate_sigma_deg_s: 0.2 }
+    }
+}
