@@ -14,6 +14,7 @@
 //! filter's cost no longer grows with the number of sensors.
 
 pub mod aiding;
+mod measurements;
 pub mod model;
 pub mod sparse;
 pub mod state;
@@ -22,16 +23,10 @@ pub mod update;
 use crate::config::{FilterKind, NavConfig};
 use crate::mag_aiding::MagCalibration;
 use crate::messages::{EkfOutput, InsCorrection, InsPhase, InsState};
-use crate::types::{BaroSample, GpsFix, InputError, MagSample};
 use model::{LoopGains, ModelInputs};
 use nalgebra::Vector3;
 use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
 use std::collections::VecDeque;
-use strapnav_earth::atmosphere::altitude_from_pressure;
-use strapnav_earth::earth_rate_ned;
-use strapnav_earth::gravity::normal_gravity;
-
-use strapnav_earth::geodesy::ned_difference;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
 
@@ -382,178 +377,6 @@ impl Ekf {
             self.vehicle_aiding(s);
             self.emit(s.t_ns);
         }
-    }
-
-    fn vehicle_aiding(&mut self, s: &InsState) {
-        let c_bn = s.q_bn.to_rotation_matrix().into_inner();
-        let speed = s.vel_ned.norm();
-        if s.stationary && self.cfg.zupt.enabled {
-            let mut obs = aiding::vehicle::zupt(&s.vel_ned, self.cfg.zupt.velocity_sigma_m_s);
-            let w_earth_b = c_bn.transpose() * earth_rate_ned(s.pos.lat_rad);
-            obs.extend(aiding::vehicle::zaru(
-                &self.last_mean_w_b,
-                &w_earth_b,
-                &s.gyro_scale,
-                self.cfg.zupt.rate_sigma_deg_s.to_radians(),
-            ));
-            let (f, r) = self.fuse(&obs, 5.0);
-            self.stats.zupt_fused += u64::from(f);
-            self.stats.zupt_rejected += u64::from(r);
-        } else if self.cfg.nhc.enabled && speed > self.cfg.nhc.min_speed_m_s {
-            let n = &self.cfg.nhc;
-            // the body pitches on its suspension when the car speeds up or brakes, so its
-            // velocity leaves the body x axis by about V·k·a (rad): widen the vertical σ by it
-            let g_ned = Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
-            let a_long = (c_bn.transpose() * (self.last_mean_f_ned + g_ned)).x;
-            let pitch = n.pitch_per_accel_deg_s2.to_radians() * a_long.abs();
-            let sigma_vertical = n.sigma_vertical_m_s.hypot(speed * pitch);
-            let obs = aiding::vehicle::nhc(
-                &c_bn,
-                &s.vel_ned,
-                &self.last_mean_w_b,
-                &Vector3::from(n.lever_arm_m),
-                n.sigma_lateral_m_s,
-                sigma_vertical,
-            );
-            let (f, r) = self.fuse(&obs, 5.0);
-            self.stats.nhc_fused += u64::from(f);
-            self.stats.nhc_rejected += u64::from(r);
-        }
-    }
-
-    /// A GPS report.
-    pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
-        fix.validate()?;
-        let g = self.cfg.gps.clone();
-        let hacc = fix.hacc_m.unwrap_or(g.default_hacc_m).max(0.05);
-        if !fix.valid || hacc > g.max_hacc_m {
-            return Ok(());
-        }
-        self.last_gps_ns = Some(fix.t_ns);
-        let Some(s) = self.ins_for(fix.t_ns) else { return Ok(()) };
-        let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(0.05);
-        let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(0.01);
-        let frac = g.correlated_fraction;
-        self.gm_sigma = Vector3::new(hacc, hacc, vacc) * frac.sqrt();
-        let white = Vector3::new(hacc, hacc, vacc) * (1.0 - frac).sqrt();
-
-        let c_bn = s.q_bn.to_rotation_matrix().into_inner();
-        let lever = c_bn * Vector3::from(g.lever_arm_m);
-        let dt = crate::time::dt_s(s.t_ns, fix.t_ns);
-        let p_ins = crate::strapdown::offset_geodetic_small(&s.pos, &(s.vel_ned * dt));
-        let nominal = crate::strapdown::offset_geodetic_small(&p_ins, &(lever + self.gm));
-        let residual = ned_difference(&nominal, &fix.pos);
-        let mut obs = aiding::gps::position(&residual, &lever, &white);
-        if s.phase == InsPhase::Navigating && !g.height_while_navigating && self.baro_bias.is_some() {
-            obs.truncate(2);
-        }
-        // the fix is judged as a whole on its horizontal innovations
-        let worst = obs[..2]
-            .iter()
-            .map(|o| {
-                let (nu, sv) = update::innovation(&self.x, &self.p, o);
-                nu * nu / sv
-            })
-            .fold(0.0, f64::max);
-        let mut rejected = false;
-        if worst > g.gate_sigma * g.gate_sigma {
-            rejected = true;
-            self.stats.gps_rejected += 1;
-            self.consecutive_gps_rejections += 1;
-            if self.consecutive_gps_rejections >= g.reset_after_rejections {
-                self.reanchor(&residual, &Vector3::new(hacc, hacc, vacc));
-            }
-        } else {
-            self.consecutive_gps_rejections = 0;
-            let (fused, _) = self.fuse(&obs, g.gate_sigma);
-            self.stats.gps_fused += u64::from(fused > 0);
-            if let (true, Some(v)) = (g.use_velocity, fix.vel_ned_m_s) {
-                let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
-                let resid = v - (s.vel_ned + lever_v);
-                let (_, r) = self.fuse(&aiding::gps::velocity(&resid, &lever_v, sacc), g.gate_sigma);
-                self.stats.gps_velocity_rejected += u64::from(r);
-            }
-        }
-        self.epoch_flags = (!rejected, rejected);
-        self.emit(fix.t_ns);
-        Ok(())
-    }
-
-    /// GPS rejected again and again: believe it, re-anchor the position on it.
-    fn reanchor(&mut self, residual: &Vector3<f64>, sigma: &Vector3<f64>) {
-        self.stats.gps_resets += 1;
-        self.consecutive_gps_rejections = 0;
-        for k in 0..3 {
-            let i = POS.at(k);
-            self.x[i] += residual[k] - self.x[GM.at(k)];
-            for j in 0..state::N {
-                self.p[(i, j)] = 0.0;
-                self.p[(j, i)] = 0.0;
-            }
-            self.p[(i, i)] = sigma[k] * sigma[k];
-        }
-    }
-
-    /// The INS state a measurement at `t_ns` is compared with: the newest, which in event-time
-    /// order is the one at or just before it. A measurement older than that by more than
-    /// [`MAX_MEASUREMENT_AGE_NS`] (a live source that stalled) is skipped and counted: it
-    /// cannot be compared with a state that far on.
-    fn ins_for(&mut self, t_ns: i64) -> Option<InsState> {
-        let s = self.ins.filter(|_| self.active)?;
-        if s.t_ns - t_ns > MAX_MEASUREMENT_AGE_NS {
-            self.stats.stale_measurements += 1;
-            return None;
-        }
-        Some(s)
-    }
-
-    /// A barometer reading.
-    pub fn on_baro(&mut self, b: &BaroSample) -> Result<(), InputError> {
-        b.validate()?;
-        let (Some(s), Some(bias)) = (self.ins_for(b.t_ns), self.baro_bias) else { return Ok(()) };
-        if !self.cfg.baro.enabled {
-            return Ok(());
-        }
-        let dt = crate::time::dt_s(s.t_ns, b.t_ns);
-        let h_ins = s.pos.h_m - s.vel_ned.z * dt;
-        let residual = altitude_from_pressure(b.pressure_pa) - (h_ins + bias);
-        let (f, r) = self.fuse(&[aiding::baro::height(residual, self.cfg.baro.noise_m)], self.cfg.baro.gate_sigma);
-        self.stats.baro_fused += u64::from(f);
-        self.stats.baro_rejected += u64::from(r);
-        self.emit(b.t_ns);
-        Ok(())
-    }
-
-    /// A magnetometer reading.
-    pub fn on_mag(&mut self, m: &MagSample) -> Result<(), InputError> {
-        m.validate()?;
-        let mc = self.cfg.mag.clone();
-        let (Some(s), Some(field)) = (self.ins_for(m.t_ns), self.field) else { return Ok(()) };
-        if !mc.enabled {
-            return Ok(());
-        }
-        let min_gap = (1e9 / mc.max_rate_hz) as i64;
-        if self.last_mag_ns.is_some_and(|t| m.t_ns - t < min_gap - 1_000) {
-            return Ok(());
-        }
-        self.last_mag_ns = Some(m.t_ns);
-        let m_cal = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
-        let estimate_hi = mc.estimate_hard_iron;
-        let Some(obs) = aiding::mag::heading_obs(
-            &s.q_bn,
-            &m_cal,
-            &field.b_ned_ut,
-            self.declination(),
-            mc.heading_sigma_deg.to_radians(),
-            estimate_hi,
-        ) else {
-            return Ok(());
-        };
-        let (f, r) = self.fuse(&[obs], mc.gate_sigma);
-        self.stats.mag_fused += u64::from(f);
-        self.stats.mag_rejected += u64::from(r);
-        self.emit(m.t_ns);
-        Ok(())
     }
 
     /// Inject the filter-owned states, send the INS correction not yet sent, report 1-σ.
