@@ -12,9 +12,11 @@ use crate::stationary::{StationaryDetector, Thresholds};
 use crate::types::{BaroSample, GpsFix, ImuSample, InputError, MagSample};
 use nalgebra::Vector3;
 use std::collections::VecDeque;
+
+mod align;
 use strapnav_earth::atmosphere::altitude_from_pressure;
-use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
-use strapnav_earth::{Geodetic, offset_geodetic, radii};
+use strapnav_earth::magnetic::{CivilDate, MagneticField};
+use strapnav_earth::{Geodetic, radii};
 
 /// What the strapdown counted.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -238,60 +240,6 @@ impl Strapdown {
         self.pending.push_back(*out);
     }
 
-    fn restart_alignment(&mut self, t_ns: i64) {
-        self.stats.align_restarts += 1;
-        self.phase = InsPhase::Waiting;
-        self.mech = None;
-        self.pending.clear();
-        self.last_output = None;
-        self.start_alignment_if_still(t_ns);
-    }
-
-    fn start_alignment_if_still(&mut self, t_ns: i64) {
-        if self.phase == InsPhase::Waiting && self.stationary {
-            self.phase = InsPhase::Coarse;
-            self.align_epoch += 1;
-            // the vehicle has been still since the detector's window and settling time began
-            let latency = ((self.cfg.align.window_s + self.cfg.align.settle_s) * 1e9) as i64;
-            self.align_start_ns = self.first_t_ns.map_or(t_ns - latency, |f| (t_ns - latency).max(f));
-            self.coarse = CoarseSums::default();
-        }
-    }
-
-    fn finish_coarse(&mut self, t_ns: i64) {
-        // position: GPS; without a fix yet, keep averaging
-        let Some(pos0) =
-            (self.coarse.n_gps > 0).then(|| Geodetic::from_ecef(&(self.coarse.gps_ecef / self.coarse.n_gps as f64)))
-        else {
-            return;
-        };
-        if self.field.is_none() {
-            match magnetic_field(&pos0, self.date) {
-                Ok(f) => {
-                    self.field = Some(f);
-                }
-                Err(e) => self.stats.magnetic_model_error = Some(e.to_string()),
-            }
-        }
-        let heading0 = self.cfg.align.heading_without_mag_deg.to_radians();
-        let declination = self.declination();
-        if let Some(pi) = &mut self.pi {
-            pi.set_declination(declination);
-        }
-        let Some(a) = self.coarse.solve(declination, &self.mag_cal, heading0) else { return };
-        // the GPS antenna is at the lever arm: move to the IMU
-        let lever = a.q_bn * Vector3::from(self.cfg.gps.lever_arm_m);
-        let pos = offset_geodetic(&a.pos, &(-lever));
-        self.gyro_bias = a.gyro_bias;
-        self.accel_bias = a.accel_bias;
-        self.gyro_scale = Vector3::zeros();
-        self.baro_reference_m = a.baro_height;
-        self.ins_height_reference_m = pos.h_m;
-        self.mech = Some(Mechanization::new(NavState { pos, vel_ned: Vector3::zeros(), q_bn: a.q_bn }));
-        let elapsed = crate::time::dt_s(self.align_start_ns, t_ns);
-        self.phase = if elapsed >= self.cfg.align.duration_s { InsPhase::Navigating } else { InsPhase::Fine };
-    }
-
     /// One IMU sample: returns the INS state at its epoch (every accepted sample gives one).
     pub fn on_imu(&mut self, s: &ImuSample) -> Result<InsState, InputError> {
         s.validate().inspect_err(|_| self.stats.refused += 1)?;
@@ -325,51 +273,11 @@ impl Strapdown {
 
         let w_c = self.cal.gyro(&s.gyro_rad_s);
         let f_c = self.cal.accel(&s.accel_m_s2);
-        // speed: from GPS when a recent fix has a velocity (horizontal: the vertical is noisier),
-        // else from the INS, as small as its filter 1-σ lets it be known (during an outage the
-        // INS's velocity error grows to metres per second, and a stop must still be seen);
-        // with neither (GPS gone before the INS exists) the last verdict holds, since missing
-        // information is no evidence of motion and the IMU test still sees a start; and if
-        // GPS never gave a velocity, the IMU test alone decides
-        let speed_max = self.cfg.align.speed_max_m_s;
-        let speed_small = match self.gps_present(t_ns).and_then(|g| g.vel_ned_m_s) {
-            Some(v) => v.xy().norm() < speed_max,
-            None => match &self.mech {
-                Some(m) => {
-                    let sigma = self.last_output.as_ref().map_or(0.0, |o| o.std_vel_ned.xy().norm());
-                    m.state.vel_ned.xy().norm() < speed_max.max(self.cfg.align.speed_sigmas * sigma)
-                }
-                None if self.gps_velocity_seen => self.speed_small,
-                None => true,
-            },
-        };
+        let speed_small = self.speed_small(t_ns);
         self.speed_small = speed_small;
         self.stationary = self.detector.push(&f_c, &w_c, speed_small);
 
-        // alignment phases
-        let aligned_for = crate::time::dt_s(self.align_start_ns, t_ns);
-        match self.phase {
-            InsPhase::Waiting => self.start_alignment_if_still(t_ns),
-            // moving after the minimum fine alignment: navigate rather than lose the alignment
-            InsPhase::Fine if !self.stationary && aligned_for >= self.cfg.align.min_duration_s => {
-                self.phase = InsPhase::Navigating;
-                self.stats.alignments_ended_by_motion += 1;
-            }
-            InsPhase::Coarse | InsPhase::Fine if !self.stationary => self.restart_alignment(t_ns),
-            _ => {}
-        }
-        if self.phase == InsPhase::Coarse {
-            self.coarse.n_imu += 1;
-            self.coarse.accel += f_c;
-            self.coarse.gyro += w_c;
-            if crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.coarse_s {
-                self.finish_coarse(t_ns);
-            }
-        } else if self.phase == InsPhase::Fine
-            && crate::time::dt_s(self.align_start_ns, t_ns) >= self.cfg.align.duration_s
-        {
-            self.phase = InsPhase::Navigating;
-        }
+        self.advance_alignment(t_ns, &f_c, &w_c);
 
         // corrected rate and specific force
         let mut w_b = (w_c - self.gyro_bias).component_div(&self.gyro_scale.add_scalar(1.0));
