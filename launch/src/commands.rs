@@ -163,12 +163,12 @@ pub fn run(o: crate::run::RunOptions) -> Result<()> {
     let started = std::time::Instant::now();
     let outcome = crate::run::run(&o)?;
     println!("run finished in {:.1} s; output in {}", started.elapsed().as_secs_f64(), outcome.out.display());
-    if let Some(reference) = outcome.reference {
-        if let Ok(input) = EvalInput::load(&reference, &outcome.solution) {
-            match evaluate(&input) {
-                Ok((report, _)) => print!("{}", report.table()),
-                Err(e) => println!("no accuracy table: {e}"),
-            }
+    if let Some(reference) = outcome.reference
+        && let Ok(input) = EvalInput::load(&reference, &outcome.solution)
+    {
+        match evaluate(&input) {
+            Ok((report, _)) => print!("{}", report.table()),
+            Err(e) => println!("no accuracy table: {e}"),
         }
     }
     Ok(())

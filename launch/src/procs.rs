@@ -106,18 +106,18 @@ pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Pat
     let mut failure: Option<anyhow::Error> = None;
     let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(50)), || {
         for p in procs.iter_mut() {
-            if let Some(at) = p.restart_at {
-                if Instant::now() >= at {
-                    p.restart_at = None;
-                    match spawn(&p.binary, run_file, &p.name, p.nice, out) {
-                        Ok(c) => {
-                            tracing::warn!("restarted {} (restart {})", p.name, p.restarts);
-                            p.child = Some(c);
-                        }
-                        Err(e) => {
-                            failure = Some(e);
-                            return Ok(Flow::Stop);
-                        }
+            if let Some(at) = p.restart_at
+                && Instant::now() >= at
+            {
+                p.restart_at = None;
+                match spawn(&p.binary, run_file, &p.name, p.nice, out) {
+                    Ok(c) => {
+                        tracing::warn!("restarted {} (restart {})", p.name, p.restarts);
+                        p.child = Some(c);
+                    }
+                    Err(e) => {
+                        failure = Some(e);
+                        return Ok(Flow::Stop);
                     }
                 }
             }

@@ -163,10 +163,10 @@ impl Profile {
             }
             f.check(s.name())?;
         }
-        if let Some(p) = &self.run.prefix {
-            if p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-                return Err(format!("run.prefix {p:?}: use letters, digits, '_' and '-'"));
-            }
+        if let Some(p) = &self.run.prefix
+            && (p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+        {
+            return Err(format!("run.prefix {p:?}: use letters, digits, '_' and '-'"));
         }
         Ok(())
     }

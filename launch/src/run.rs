@@ -140,10 +140,10 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     for (s, spec) in &profile.sources {
-        if let SourceSpec::Dataset { dir } = spec {
-            if dir.as_os_str().is_empty() {
-                bail!("{}: the {} source has no dataset: give --dataset DIR", o.profile.display(), s.name());
-            }
+        if let SourceSpec::Dataset { dir } = spec
+            && dir.as_os_str().is_empty()
+        {
+            bail!("{}: the {} source has no dataset: give --dataset DIR", o.profile.display(), s.name());
         }
     }
     check_sources(&profile.sources)?;

@@ -169,10 +169,10 @@ pub fn processes_of(out: &Path) -> Vec<i32> {
         if pid == me {
             continue;
         }
-        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
-            if String::from_utf8_lossy(&cmd).contains(&needle) {
-                pids.push(pid);
-            }
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline"))
+            && String::from_utf8_lossy(&cmd).contains(&needle)
+        {
+            pids.push(pid);
         }
     }
     pids

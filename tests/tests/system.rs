@@ -191,16 +191,18 @@ fn an_injected_gps_outage_is_declared_within_the_timeout_and_ends_at_the_first_f
 fn a_driver_killed_mid_run_is_restarted_reported_and_the_run_completes() {
     let run = Run::start("kill", DRIVE, &["--speed", "10"]);
     // wait until the run is 80 s (event time) in: the consumer returns after 8000 solutions
-    let consumer = Command::new(nav_listener())
+    let mut consumer = Command::new(nav_listener())
         .args(["--prefix", &run.prefix, "--count", "8000"])
         .stdout(Stdio::piped())
         .spawn()
         .expect("the consumer starts"); // ok: test
     let mut last = String::new();
-    for line in BufReader::new(consumer.stdout.expect("piped")).lines() {
+    for line in BufReader::new(consumer.stdout.take().expect("piped")).lines() {
         // ok: test
         last = line.unwrap_or_default();
     }
+    // reaped, not left a zombie beside the run
+    assert!(consumer.wait().is_ok_and(|s| s.success()), "the consumer failed");
     assert!(last.split(',').next().and_then(|t| t.parse::<f64>().ok()).is_some_and(|t| t > 60.0), "last: {last}");
     let gps: Vec<i32> = processes_of(&run.out)
         .into_iter()

@@ -136,7 +136,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                         }
                         ins_pub.send_quiet(convert::ins_to_msg(&state))?;
                         sent = true;
-                        if epoch % 16 == 0 {
+                        if epoch.is_multiple_of(16) {
                             sol_pub.notify()?;
                             if let Some(tr) = &mut trace {
                                 tr.notified();

@@ -215,10 +215,11 @@ impl<M: Message> Sub<M> {
         }
         // lossless: tell the publisher how far we got (its flow control); live, only that a
         // start-up probe arrived (its handshake)
-        if n > 0 && (self.lossless || hello) {
-            if let Some(seq) = self.last_seq.get() {
-                self.acker.ack(M::TOPIC, seq);
-            }
+        if n > 0
+            && (self.lossless || hello)
+            && let Some(seq) = self.last_seq.get()
+        {
+            self.acker.ack(M::TOPIC, seq);
         }
         Ok(n)
     }

@@ -134,7 +134,7 @@ mod tests {
         for _ in 0..20_000 {
             pi.on_mag(&(truth.inverse() * b));
             let w = pi.correction(&est, &f, true, 0.01);
-            est = est * rotation(&(w * 0.01));
+            est *= rotation(&(w * 0.01));
         }
         let (_, _, yaw) = euler(&est);
         assert!((yaw - 0.3).abs() < 1e-3, "{}", yaw.to_degrees());

@@ -88,7 +88,7 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
 
 /// Whether the `epoch`-th accepted IMU sample (1-based) is published under `decimation`.
 pub fn is_published(epoch: u64, decimation: u32) -> bool {
-    (epoch - 1) % u64::from(decimation.max(1)) == 0
+    (epoch - 1).is_multiple_of(u64::from(decimation.max(1)))
 }
 
 /// Counters of the whole pipeline.
@@ -150,12 +150,12 @@ impl Pipeline {
     pub fn push(&mut self, input: &Input) {
         let t = input.t_ns();
         let k = input.sensor();
-        if let Some(prev) = self.last_t[k] {
-            if t <= prev {
-                let sensor = ["imu", "gps", "baro", "mag"][k];
-                self.refuse(k, InputError::TimeNotIncreasing { sensor, t_ns: t, previous_ns: prev });
-                return;
-            }
+        if let Some(prev) = self.last_t[k]
+            && t <= prev
+        {
+            let sensor = ["imu", "gps", "baro", "mag"][k];
+            self.refuse(k, InputError::TimeNotIncreasing { sensor, t_ns: t, previous_ns: prev });
+            return;
         }
         // every input before t is in: rows before t get their mode
         self.release_before(t);

@@ -93,11 +93,11 @@ impl StationaryDetector {
                 Some((m0, k)) if (ma - m0).norm() <= self.th.shift_max => Some((m0, k + 1)),
                 _ => Some((ma, 1)),
             };
-            if let Some((m0, k)) = self.candidate {
-                if k >= self.th.settle {
-                    self.reference = Some(m0);
-                    self.stationary = true;
-                }
+            if let Some((m0, k)) = self.candidate
+                && k >= self.th.settle
+            {
+                self.reference = Some(m0);
+                self.stationary = true;
             }
         }
         self.stationary

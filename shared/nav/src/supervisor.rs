@@ -68,18 +68,19 @@ impl Supervisor {
     /// so an event at exactly that time sees it (and the row of that time carries it, in the
     /// in-process and the distributed pipeline alike).
     pub fn advance(&mut self, t_ns: i64) {
-        if self.mode == Mode::Nav {
-            if let Some(f) = self.last_good_fix_ns {
-                if t_ns - f >= self.timeout_ns {
-                    self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout);
-                }
-            }
+        if self.mode == Mode::Nav
+            && let Some(f) = self.last_good_fix_ns
+            && t_ns - f >= self.timeout_ns
+        {
+            self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout);
         }
-        if let Some(last) = self.last_ins_ns {
-            if t_ns - last >= self.stale_ns && self.mode != Mode::Fault && self.mode != Mode::Startup {
-                self.before_fault = Some(self.mode);
-                self.set(last + self.stale_ns, Mode::Fault, Reason::ImuStale);
-            }
+        if let Some(last) = self.last_ins_ns
+            && t_ns - last >= self.stale_ns
+            && self.mode != Mode::Fault
+            && self.mode != Mode::Startup
+        {
+            self.before_fault = Some(self.mode);
+            self.set(last + self.stale_ns, Mode::Fault, Reason::ImuStale);
         }
     }
 
@@ -193,7 +194,7 @@ mod tests {
         s.on_ins(&ins(0.1, InsPhase::Navigating));
         s.on_gps(&GpsFix::no_fix(200_000_000));
         assert_eq!(s.mode(), Mode::Outage);
-        assert_eq!(s.take_changes().last().unwrap().reason, Reason::GpsInvalid);
+        assert_eq!(s.take_changes().next_back().unwrap().reason, Reason::GpsInvalid);
     }
 
     #[test]

@@ -92,16 +92,16 @@ impl GpsFix {
         if p.lat_rad.abs() > std::f64::consts::FRAC_PI_2 {
             return Err(InputError::OutOfRange { sensor: "gps", t_ns, what: "latitude (rad)", value: p.lat_rad });
         }
-        if let Some(v) = &self.vel_ned_m_s {
-            if !finite3(v) {
-                return Err(InputError::NonFinite { sensor: "gps", t_ns, what: "velocity" });
-            }
+        if let Some(v) = &self.vel_ned_m_s
+            && !finite3(v)
+        {
+            return Err(InputError::NonFinite { sensor: "gps", t_ns, what: "velocity" });
         }
         for (what, x) in [("hacc", self.hacc_m), ("vacc", self.vacc_m), ("sacc", self.sacc_m_s)] {
-            if let Some(x) = x {
-                if !(x.is_finite() && x >= 0.0) {
-                    return Err(InputError::OutOfRange { sensor: "gps", t_ns, what, value: x });
-                }
+            if let Some(x) = x
+                && !(x.is_finite() && x >= 0.0)
+            {
+                return Err(InputError::OutOfRange { sensor: "gps", t_ns, what, value: x });
             }
         }
         Ok(())

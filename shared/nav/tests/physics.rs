@@ -129,7 +129,7 @@ fn an_analytic_coning_motion_is_integrated_within_its_stated_tolerance() {
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
         let inc = coning_increment(alpha, omega, t0, t1);
         q = attitude_step(&q, &prev, &inc, &Vector3::zeros());
-        q_plain = q_plain * rotation(&inc);
+        q_plain *= rotation(&inc);
         prev = inc;
     }
     let truth = coning_attitude(alpha, omega, 60.0);

@@ -134,13 +134,13 @@ fn drive<M: Message>(
             publisher.send_quiet(m)?;
             count += 1;
             last_t = m.t_ns();
-            if count % NOTIFY_EVERY == 0 {
+            if count.is_multiple_of(NOTIFY_EVERY) {
                 publisher.notify()?;
                 if termination_requested() {
                     return Ok(());
                 }
             }
-            if count % CHECKPOINT_EVERY == 0 {
+            if count.is_multiple_of(CHECKPOINT_EVERY) {
                 write_checkpoint(&checkpoint, last_t);
             }
         }
@@ -168,7 +168,7 @@ fn drive<M: Message>(
                     count += 1;
                     last_t = m.t_ns();
                     last_sent_event = now;
-                    if count % CHECKPOINT_EVERY == 0 {
+                    if count.is_multiple_of(CHECKPOINT_EVERY) {
                         write_checkpoint(&checkpoint, last_t);
                     }
                 }

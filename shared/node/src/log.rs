@@ -161,10 +161,11 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
             if !s.is_marker() && !s.is_end() {
                 solutions.push(s);
             }
-        } else if let Some(m) = f.decode::<ModeChange>() {
-            if !m.is_marker() && !m.is_end() {
-                modes.push(convert::mode_from_msg(&m));
-            }
+        } else if let Some(m) = f.decode::<ModeChange>()
+            && !m.is_marker()
+            && !m.is_end()
+        {
+            modes.push(convert::mode_from_msg(&m));
         }
     }
     solutions.sort_by_key(|s| s.t_ns);

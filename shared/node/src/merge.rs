@@ -230,7 +230,7 @@ mod tests {
             let mut expected: Vec<(i64, usize)> = streams.iter().enumerate().flat_map(|(k, v)| v.iter().map(move |t| (*t, k))).collect();
             expected.sort();
             // deliver in a pseudo-random interleaving, popping whatever is ready
-            let mut next = vec![0usize; 3];
+            let mut next = [0usize; 3];
             let mut m = Merger::new(3);
             let mut out = Vec::new();
             let mut x = seed;

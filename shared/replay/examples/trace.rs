@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let (Input::Imu(s), Some(st)) = (i, p.last_state()) {
             let t = s.t_ns as f64 / 1e9;
             k += 1;
-            if t >= from && t <= to && k % every == 0 {
+            if t >= from && t <= to && k.is_multiple_of(every) {
                 let (gm, mag, baro) = p.ekf().auxiliary_estimates();
                 println!(
                     "{t:8.2} {:?} still={} h={:.2} v=({:.3},{:.3},{:.3}) bg=({:.2e},{:.2e},{:.2e}) ba=({:.3},{:.3},{:.3}) sg=({:.3},{:.3},{:.3}) gm=({:.2},{:.2},{:.2}) mag=({:.2},{:.2},{:.2}) baro={:.2}",

@@ -21,7 +21,7 @@ impl<R: Record + ToInput> Stream<R> {
 
     fn advance(&mut self) -> Result<(), CsvError> {
         self.head = None;
-        while let Some(row) = self.reader.next() {
+        for row in self.reader.by_ref() {
             match row?.to_input() {
                 Some(i) => {
                     self.head = Some(i);

@@ -50,10 +50,10 @@ fn alignment_levels_to_five_hundredths_of_a_degree_finds_north_and_calibrates_th
     let mut at_end = None;
     for i in &run.inputs {
         p.push(i);
-        if let (Input::Imu(imu), Some(st)) = (i, p.last_state()) {
-            if imu.t_ns == 359_000_000_000 {
-                at_end = Some(*st);
-            }
+        if let (Input::Imu(imu), Some(st)) = (i, p.last_state())
+            && imu.t_ns == 359_000_000_000
+        {
+            at_end = Some(*st);
         }
     }
     let st = at_end.expect("state at 359 s");
@@ -215,10 +215,10 @@ fn a_100_m_gps_jump_is_rejected() {
     let s = drive_until(560.0);
     let mut run = simulate(&s, 51);
     for i in &mut run.inputs {
-        if let Input::Gps(f) = i {
-            if f.t_ns == 500_000_000_000 {
-                f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
-            }
+        if let Input::Gps(f) = i
+            && f.t_ns == 500_000_000_000
+        {
+            f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
         }
     }
     let (sol, stats) = solve(&run, &NavConfig::default());
@@ -246,22 +246,23 @@ fn bad_samples_are_refused_without_corrupting_state() {
     let mut injected = [0u64; 4];
     for (k, i) in run.inputs.iter().enumerate() {
         dirty.push(*i);
-        if k % 5000 == 100 {
-            if let Input::Imu(s) = i {
-                dirty.push(Input::Imu(ImuSample { gyro_rad_s: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0), ..*s }));
-                dirty.push(Input::Imu(ImuSample { t_ns: s.t_ns - 5_000_000, ..*s }));
-                dirty.push(Input::Imu(*s));
-                injected[0] += 3;
-            }
+        if k % 5000 == 100
+            && let Input::Imu(s) = i
+        {
+            dirty.push(Input::Imu(ImuSample { gyro_rad_s: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0), ..*s }));
+            dirty.push(Input::Imu(ImuSample { t_ns: s.t_ns - 5_000_000, ..*s }));
+            dirty.push(Input::Imu(*s));
+            injected[0] += 3;
         }
-        if let Input::Gps(f) = i {
-            if f.t_ns % 50_000_000_000 == 0 && f.valid {
-                let mut bad = *f;
-                bad.t_ns += 1;
-                bad.pos.lat_rad = f64::NAN;
-                dirty.push(Input::Gps(bad));
-                injected[1] += 1;
-            }
+        if let Input::Gps(f) = i
+            && f.t_ns % 50_000_000_000 == 0
+            && f.valid
+        {
+            let mut bad = *f;
+            bad.t_ns += 1;
+            bad.pos.lat_rad = f64::NAN;
+            dirty.push(Input::Gps(bad));
+            injected[1] += 1;
         }
     }
     let (out, stats) = solve_inputs(&dirty, &cfg, s.scenario.date);

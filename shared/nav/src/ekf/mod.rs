@@ -363,7 +363,7 @@ impl Ekf {
         // replay, later when a live strapdown received it late (counted)
         while let Some(&(at, seq, c)) = self.pending.front() {
             if s.applied_through < seq {
-                if at <= s.t_ns && !self.late_counted.is_some_and(|k| k == seq) {
+                if at <= s.t_ns && self.late_counted.is_none_or(|k| k != seq) {
                     self.stats.late_corrections += 1;
                     self.late_counted = Some(seq);
                 }

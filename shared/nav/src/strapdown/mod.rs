@@ -243,11 +243,11 @@ impl Strapdown {
     /// One IMU sample: returns the INS state at its epoch (every accepted sample gives one).
     pub fn on_imu(&mut self, s: &ImuSample) -> Result<InsState, InputError> {
         s.validate().inspect_err(|_| self.stats.refused += 1)?;
-        if let Some(prev) = self.last_t_ns {
-            if s.t_ns <= prev {
-                self.stats.refused += 1;
-                return Err(InputError::TimeNotIncreasing { sensor: "imu", t_ns: s.t_ns, previous_ns: prev });
-            }
+        if let Some(prev) = self.last_t_ns
+            && s.t_ns <= prev
+        {
+            self.stats.refused += 1;
+            return Err(InputError::TimeNotIncreasing { sensor: "imu", t_ns: s.t_ns, previous_ns: prev });
         }
         let mut dt = match self.last_t_ns {
             None => self.nominal_dt,

@@ -58,7 +58,7 @@ pub fn solve_inputs(
 }
 
 /// The truth row at the solution's time (every IMU epoch has one).
-pub fn truth_at<'a>(run: &'a Run, t_ns: i64) -> &'a TruthRow {
+pub fn truth_at(run: &Run, t_ns: i64) -> &TruthRow {
     let t = t_ns as f64 / 1e9;
     let i = run.truth.partition_point(|r| r.t < t - 1e-9);
     &run.truth[i.min(run.truth.len() - 1)]
