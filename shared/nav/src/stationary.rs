@@ -4,7 +4,9 @@
 //! * no shift: the window's mean specific force stays within a small distance of the mean
 //!   taken when the stop began (a smooth pull-away shifts the mean long before it makes the
 //!   signal noisy, and the magnitude |f| hardly changes under horizontal acceleration);
-//! * slow: the speed — from GPS when a recent fix has one, else from the INS — is small.
+//! * slow: the speed — from GPS when a recent fix has one, else from the INS within its
+//!   filter 1-σ — is small.
+//!
 //! A car creeping at walking pace vibrates no more than one idling; the speed tells them apart.
 
 use nalgebra::Vector3;

@@ -348,7 +348,7 @@ fn throughput() {
 }
 
 /// First IMU sample published to last solution published (s).
-fn pipeline_s(out: &PathBuf) -> f64 {
+fn pipeline_s(out: &Path) -> f64 {
     let imu = read_trace(&out.join("imu.trace.csv"));
     let sol = read_trace(&out.join("strapdown.trace.csv"));
     match (imu.first(), sol.last()) {

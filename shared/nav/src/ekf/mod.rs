@@ -300,9 +300,8 @@ impl Ekf {
         let p = a.congruence_plus_identity(&self.p) + q;
         self.p = (p + p.transpose()) * 0.5;
         // the nominal GPS error decays like the process it models
-        let tau = self.cfg.gps.correlation_times();
-        for k in 0..3 {
-            self.gm[k] *= (-dt / tau[k]).exp();
+        for (g, tau) in self.gm.iter_mut().zip(self.cfg.gps.correlation_times()) {
+            *g *= (-dt / tau).exp();
         }
         self.t_p = t_ns;
         self.last_mean_w_b = w_b;

@@ -98,9 +98,8 @@ pub fn system_matrix(m: &ModelInputs, cfg: &NavConfig, loops: &LoopGains) -> Spa
     }
 
     // GPS position error: first-order Gauss-Markov
-    let tau = cfg.gps.correlation_times();
-    for k in 0..3 {
-        f.push(GM.at(k), GM.at(k), -1.0 / tau[k]);
+    for (k, tau) in cfg.gps.correlation_times().iter().enumerate() {
+        f.push(GM.at(k), GM.at(k), -1.0 / tau);
     }
     f
 }
