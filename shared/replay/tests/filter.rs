@@ -211,6 +211,39 @@ fn a_stop_reached_during_an_outage_holds_the_car_still() {
 }
 
 #[test]
+fn a_car_crawling_late_in_a_long_outage_is_not_taken_for_parked() {
+    // the paper's drive to its stop, then 90 s crawling at 2.5 m/s, smooth and straight (as
+    // quiet as an idling car), while GPS is gone for 130 s
+    let mut s = drive_until(474.0);
+    let seg = |duration_s, speed_mps| strapnav_sim::scenario::Segment {
+        duration_s,
+        speed_mps,
+        turn_deg: 0.0,
+        grade_pct: None,
+        bank_deg: None,
+    };
+    s.vehicle.segments.extend([seg(5.0, 0.0), seg(10.0, 2.5), seg(90.0, 2.5)]);
+    s.vehicle.end_s = 579.0;
+    s.gps.outages = vec![[445.0, 575.0]];
+    let run = simulate(&s, 81);
+    let crawl_speed = |cfg: &NavConfig| {
+        let (sol, _) = solve(&run, cfg);
+        sol.iter()
+            .filter(|x| (500.0..570.0).contains(&(x.t_ns as f64 / 1e9)))
+            .map(|x| x.vel_ned.xy().norm())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let slowest = crawl_speed(&NavConfig::default());
+    assert!(slowest > 1.0, "the crawl was clamped to a stop: {slowest:.2} m/s");
+    // what the cap on the stop test's allowance prevents: the filter's velocity 1-σ alone
+    // grows past the crawl's speed
+    let mut uncapped = NavConfig::default();
+    uncapped.align.speed_allowance_max_m_s = 100.0;
+    let slowest_uncapped = crawl_speed(&uncapped);
+    assert!(slowest_uncapped < 0.5, "uncapped: slowest {slowest_uncapped:.2} m/s");
+}
+
+#[test]
 fn a_100_m_gps_jump_is_rejected() {
     let s = drive_until(560.0);
     let mut run = simulate(&s, 51);

@@ -29,6 +29,9 @@ pub struct AlignConfig {
     /// passes within this many σ (a stop reached during an outage shows the INS's own
     /// velocity error as speed; the IMU tests still have to see the vehicle still).
     pub speed_sigmas: f64,
+    /// ...but never above this speed (m/s): a car cruising smoothly is as quiet as a parked
+    /// one, and late in a long outage the allowance alone would take it for parked.
+    pub speed_allowance_max_m_s: f64,
     /// Heading used when there is no magnetometer (deg, true).
     pub heading_without_mag_deg: f64,
     /// Initial attitude 1-σ after coarse alignment: tilt, heading (deg).
@@ -77,6 +80,7 @@ impl Default for AlignConfig {
             settle_s: 1.0,
             speed_max_m_s: 0.5,
             speed_sigmas: 3.0,
+            speed_allowance_max_m_s: 2.0,
             heading_without_mag_deg: 0.0,
             tilt_sigma_deg: 1.0,
             heading_sigma_deg: 5.0,

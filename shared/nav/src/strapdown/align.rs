@@ -24,7 +24,9 @@ impl Strapdown {
             None => match &self.mech {
                 Some(m) => {
                     let sigma = self.last_output.as_ref().map_or(0.0, |o| o.std_vel_ned.xy().norm());
-                    m.state.vel_ned.xy().norm() < speed_max.max(self.cfg.align.speed_sigmas * sigma)
+                    let a = &self.cfg.align;
+                    let allowance = (a.speed_sigmas * sigma).min(a.speed_allowance_max_m_s);
+                    m.state.vel_ned.xy().norm() < speed_max.max(allowance)
                 }
                 None if self.gps_velocity_seen => self.speed_small,
                 None => true,
