@@ -244,6 +244,33 @@ fn a_car_crawling_late_in_a_long_outage_is_not_taken_for_parked() {
 }
 
 #[test]
+fn the_magnetometer_soft_iron_is_learned_while_driving() {
+    // the simulated TCM2-50 is uncalibrated: soft iron [[1.02, 0.015], [0.015, 0.985]] in the
+    // body's horizontal plane, i.e. d = (1.02 − 0.985)/2 and e = 0.015 once its trace is out
+    let s = Scenario::paper();
+    let soft = s.mag.soft_iron;
+    let scale = (soft[0][0] + soft[1][1]) / 2.0;
+    let truth = [(soft[0][0] - soft[1][1]) / 2.0 / scale, soft[0][1] / scale];
+    let run = simulate(&s, 91);
+    let mut p = strapnav_nav::pipeline::Pipeline::new(&NavConfig::default(), s.scenario.date).unwrap();
+    let mut parked = None;
+    for i in &run.inputs {
+        p.push(i);
+        p.take_solutions();
+        // at the end of the alignment nothing is known: parked, one heading shows no soft iron
+        if parked.is_none() && i.t_ns() >= 359_000_000_000 {
+            parked = Some(p.ekf().soft_iron_estimate());
+        }
+    }
+    let parked = parked.unwrap();
+    let learned = p.ekf().soft_iron_estimate();
+    for k in 0..2 {
+        assert!(parked[k].abs() < 0.3 * truth[k].abs(), "parked {parked:?}, truth {truth:?}");
+        assert!((learned[k] - truth[k]).abs() < 0.3 * truth[k].abs(), "learned {learned:?}, truth {truth:?}");
+    }
+}
+
+#[test]
 fn a_100_m_gps_jump_is_rejected() {
     let s = drive_until(560.0);
     let mut run = simulate(&s, 51);

@@ -81,10 +81,11 @@ pub struct BaroConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct MagConfig {
     pub enabled: bool,
-    /// Heading 1-σ of one fused sample (deg). The TCM2-50 gives 1.0° level, 1.5° tilted, but
-    /// its error after calibration (soft iron, the car's own field) is a slowly varying 1–2°,
-    /// not white noise: fused at 1 Hz as if white, it needs σ ≈ 1.5° × √(10 s correlation)
-    /// ≈ 4–5° to carry no more information than it has.
+    /// Heading 1-σ of one fused sample (deg), what is left once the residual hard and soft
+    /// iron are filter states: the sensor's noise and the tilt error's lever (tan dip × tilt).
+    /// The TCM2-50 gives 1.0° level. Without the soft-iron states the residual is a slowly
+    /// varying 1–2° that turns with the heading, and fused at 1 Hz as if white it needs
+    /// σ ≈ 4–5° to carry no more information than it has.
     pub heading_sigma_deg: f64,
     /// Declination (deg, east positive); `None`: World Magnetic Model at the dataset's place and date.
     pub declination_deg: Option<f64>,
@@ -94,6 +95,11 @@ pub struct MagConfig {
     /// Estimate the residual hard iron online (three filter states).
     pub estimate_hard_iron: bool,
     pub hard_iron_sigma_ut: f64,
+    /// Estimate the residual soft iron of the body's horizontal plane online (two filter
+    /// states: the distortion that turns the heading error with twice the heading).
+    pub estimate_soft_iron: bool,
+    /// Its 1-σ (fraction of the field).
+    pub soft_iron_sigma: f64,
     pub gate_sigma: f64,
     /// Fuse at most this often (Hz).
     pub max_rate_hz: f64,
@@ -149,12 +155,14 @@ impl Default for MagConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            heading_sigma_deg: 4.0,
+            heading_sigma_deg: 1.0,
             declination_deg: None,
             hard_iron_ut: [0.0; 3],
             soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             estimate_hard_iron: true,
             hard_iron_sigma_ut: 2.0,
+            estimate_soft_iron: true,
+            soft_iron_sigma: 0.03,
             gate_sigma: 4.0,
             max_rate_hz: 1.0,
         }

@@ -165,15 +165,15 @@ impl Ekf {
             return Ok(());
         }
         self.last_mag_ns = Some(m.t_ns);
-        let m_cal = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
-        let estimate_hi = mc.estimate_hard_iron;
+        let m_hard = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
+        let m_cal = aiding::mag::undistort(&m_hard, &self.mag_soft);
         let Some(obs) = aiding::mag::heading_obs(
             &s.q_bn,
             &m_cal,
             &field.b_ned_ut,
             self.declination(),
             mc.heading_sigma_deg.to_radians(),
-            estimate_hi,
+            aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron },
         ) else {
             return Ok(());
         };

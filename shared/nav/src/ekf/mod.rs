@@ -1,8 +1,8 @@
-//! The filter stage (paper sec. 5, extended): a 25-state error-state EKF over the strapdown's
+//! The filter stage (paper sec. 5, extended): a 27-state error-state EKF over the strapdown's
 //! states. It propagates the error estimate and its covariance with Φ = I + FΔt + F²Δt²/2,
 //! fuses GPS position/velocity (lever arm, correlated error state), baro height (bias state),
-//! magnetic heading (hard-iron states), and, for a car, the non-holonomic constraint and zero
-//! velocity/rate updates at stops, each behind an innovation gate in σ. Its corrections are the
+//! magnetic heading (hard- and soft-iron states), and, for a car, the non-holonomic constraint
+//! and zero velocity/rate updates at stops, each behind an innovation gate in σ. Its corrections are the
 //! control signals u of eq. 17: the full estimate for the closed-loop filter, the paper's
 //! fractions for the `paper` filter. A correction made at t is applied by the strapdown at its
 //! first epoch ≥ t + D and taken out of the estimate at that same epoch here, so the estimate
@@ -25,7 +25,7 @@ use crate::mag_aiding::MagCalibration;
 use crate::messages::{EkfOutput, InsCorrection, InsPhase, InsState};
 use model::{LoopGains, ModelInputs};
 use nalgebra::Vector3;
-use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, StateVec, VEL};
+use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, POS, SG, SOFT, StateVec, VEL};
 use std::collections::VecDeque;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
@@ -117,6 +117,8 @@ pub struct Ekf {
     gm: Vector3<f64>,
     gm_sigma: Vector3<f64>,
     mag_bias: Vector3<f64>,
+    /// estimated residual soft iron [d, e] of the body's horizontal plane (see [`SOFT`])
+    mag_soft: [f64; 2],
     mag_cal: MagCalibration,
     baro_bias: Option<f64>,
     field: Option<MagneticField>,
@@ -153,6 +155,7 @@ impl Ekf {
             gm: Vector3::zeros(),
             gm_sigma: Vector3::new(hs, hs, vs),
             mag_bias: Vector3::zeros(),
+            mag_soft: [0.0; 2],
             mag_cal: MagCalibration::from_config(cfg.mag.hard_iron_ut, cfg.mag.soft_iron),
             baro_bias: None,
             field: None,
@@ -184,6 +187,11 @@ impl Ekf {
     /// Current nominal GPS error, magnetometer hard iron and baro bias estimates.
     pub fn auxiliary_estimates(&self) -> (Vector3<f64>, Vector3<f64>, Option<f64>) {
         (self.gm + Vector3::new(self.x[GM.at(0)], self.x[GM.at(1)], self.x[GM.at(2)]), self.mag_bias, self.baro_bias)
+    }
+
+    /// Current estimate of the horizontal soft iron [d, e] (see [`state::SOFT`]).
+    pub fn soft_iron_estimate(&self) -> [f64; 2] {
+        std::array::from_fn(|k| self.mag_soft[k] + self.x[SOFT.at(k)])
     }
 
     fn declination(&self) -> f64 {
@@ -225,6 +233,9 @@ impl Ekf {
         if c.mag.enabled && c.mag.estimate_hard_iron {
             set(&mut d, MAG, [c.mag.hard_iron_sigma_ut; 3]);
         }
+        if c.mag.enabled && c.mag.estimate_soft_iron {
+            set(&mut d, SOFT, [c.mag.soft_iron_sigma; 3]);
+        }
         // the height reference came from the GPS heights averaged over the coarse alignment,
         // whose error is the receiver's vertical error: that is the baro bias's uncertainty
         let vacc = c.gps.default_vacc_m.max(self.gm_sigma.z / c.gps.correlated_fraction.max(0.01).sqrt());
@@ -237,6 +248,7 @@ impl Ekf {
         self.pending.clear();
         self.gm = Vector3::zeros();
         self.mag_bias = Vector3::zeros();
+        self.mag_soft = [0.0; 2];
         self.baro_bias = s.baro_reference_m.map(|b| b - s.pos.h_m);
         if self.field.is_none() {
             self.field = magnetic_field(&s.pos, self.date).ok();
@@ -385,6 +397,10 @@ impl Ekf {
             self.x[GM.at(k)] = 0.0;
             self.mag_bias[k] += self.x[MAG.at(k)];
             self.x[MAG.at(k)] = 0.0;
+        }
+        for k in 0..SOFT.len {
+            self.mag_soft[k] += self.x[SOFT.at(k)];
+            self.x[SOFT.at(k)] = 0.0;
         }
         if let Some(b) = &mut self.baro_bias {
             *b += self.x[BARO.start];

@@ -2,7 +2,7 @@
 //! (eq. 15), and the discrete process noise from the sensor specifications.
 
 use super::sparse::Sparse;
-use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, POS, SG, VEL};
+use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, POS, SG, SOFT, VEL};
 use crate::config::NavConfig;
 use nalgebra::{Matrix3, Vector3};
 use strapnav_earth::gravity::normal_gravity_dh;
@@ -128,6 +128,9 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
         q[(SG.at(k), SG.at(k))] = 1e-10 * dt;
         q[(GM.at(k), GM.at(k))] = 2.0 * gm_sigma_ned[k].powi(2) / cfg.gps.correlation_times()[k] * dt;
         q[(MAG.at(k), MAG.at(k))] = 1e-4 * dt;
+    }
+    for k in 0..SOFT.len {
+        q[(SOFT.at(k), SOFT.at(k))] = 1e-9 * dt;
     }
     q[(BARO.start, BARO.start)] = cfg.baro.bias_walk_m_sqrt_s.powi(2) * dt;
     // the paper's vertical loop feeds baro noise into height and vD

@@ -39,11 +39,15 @@ pub const GM: Block = Block { start: 18, len: 3 };
 pub const MAG: Block = Block { start: 21, len: 3 };
 /// Barometer bias: baro height minus true height (m).
 pub const BARO: Block = Block { start: 24, len: 1 };
+/// Magnetometer residual soft iron in the body's horizontal plane: the symmetric, trace-free
+/// distortion [[d, e], [e, −d]] of the body x-y flux (fraction). Its trace scales the field and
+/// leaves the heading alone, so it is not a state.
+pub const SOFT: Block = Block { start: 25, len: 2 };
 /// Number of states.
-pub const N: usize = 25;
+pub const N: usize = 27;
 
 /// All blocks with their names (for messages and tests).
-pub const BLOCKS: [(&str, Block); 9] = [
+pub const BLOCKS: [(&str, Block); 10] = [
     ("pos", POS),
     ("vel", VEL),
     ("att", ATT),
@@ -53,6 +57,7 @@ pub const BLOCKS: [(&str, Block); 9] = [
     ("gm", GM),
     ("mag", MAG),
     ("baro", BARO),
+    ("soft", SOFT),
 ];
 
 pub type StateVec = SVector<f64, N>;

@@ -3,21 +3,45 @@
 //! Model's field; its Jacobian with respect to the heading error and the hard iron is taken
 //! numerically.
 
-use crate::ekf::state::{ATT, MAG};
+use crate::ekf::state::{ATT, MAG, SOFT};
 use crate::ekf::update::ScalarObs;
 use crate::mag_aiding::heading;
 use nalgebra::{UnitQuaternion, Vector3};
 use strapnav_earth::geodesy::wrap_pi;
 
-/// `m_cal`: calibrated measured flux minus the nominal hard-iron estimate (body, µT);
-/// `b_ned`: Earth field (µT); `declination` (rad). None when the horizontal field is too weak.
+/// Which magnetometer calibration states the filter carries.
+#[derive(Debug, Clone, Copy)]
+pub struct Estimated {
+    pub hard_iron: bool,
+    pub soft_iron: bool,
+}
+
+/// The horizontal soft-iron distortion [[d, e], [e, −d]] (see [`SOFT`]) applied to a body flux.
+fn distort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
+    let [d, e] = *s;
+    Vector3::new(m.x * (1.0 + d) + e * m.y, e * m.x + m.y * (1.0 - d), m.z)
+}
+
+/// The flux with the estimated horizontal soft iron `s` taken out (the inverse of [`distort`]).
+pub fn undistort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
+    let [d, e] = *s;
+    let det = (1.0 + d) * (1.0 - d) - e * e;
+    if det.abs() < 1e-6 {
+        return *m;
+    }
+    Vector3::new(((1.0 - d) * m.x - e * m.y) / det, (-e * m.x + (1.0 + d) * m.y) / det, m.z)
+}
+
+/// `m_cal`: calibrated measured flux with the nominal hard and soft iron estimates taken out
+/// (body, µT); `b_ned`: Earth field (µT); `declination` (rad). None when the horizontal field is
+/// too weak.
 pub fn heading_obs(
     q_bn: &UnitQuaternion<f64>,
     m_cal: &Vector3<f64>,
     b_ned: &Vector3<f64>,
     declination: f64,
     sigma_rad: f64,
-    with_hard_iron: bool,
+    estimated: Estimated,
 ) -> Option<ScalarObs> {
     let (roll, pitch, yaw) = q_bn.euler_angles();
     // no heading near the magnetic poles, nor from a reading far from the Earth's field
@@ -27,27 +51,71 @@ pub fn heading_obs(
     }
     let measured = wrap_pi(heading(m_cal, roll, pitch) + declination - yaw);
     // what the magnetometer would read if the true state were nominal + δ
-    let predict = |psi: &Vector3<f64>, db: &Vector3<f64>| -> f64 {
+    let predict = |psi: &Vector3<f64>, db: &Vector3<f64>, ds: &[f64; 2]| -> f64 {
         let q_true = UnitQuaternion::from_scaled_axis(*psi) * q_bn;
-        let m = q_true.inverse() * b_ned + db;
+        let m = distort(&(q_true.inverse() * b_ned), ds) + db;
         wrap_pi(heading(&m, roll, pitch) + declination - yaw)
     };
     let zero = Vector3::zeros();
-    let base = predict(&zero, &zero);
+    let base = predict(&zero, &zero, &[0.0; 2]);
     let eps = 1e-6;
     // only the heading (ψ_D) is informed: the tilt-compensation coupling (tan(dip) × tilt) is
     // real, but a magnetometer's slowly varying errors must not lever the tilt that gravity
     // fixes far better
-    let mut h = Vec::with_capacity(4);
+    let mut h = Vec::with_capacity(6);
     let mut d = zero;
     d[2] = eps;
-    h.push((ATT.at(2), wrap_pi(predict(&d, &zero) - base) / eps));
-    if with_hard_iron {
+    h.push((ATT.at(2), wrap_pi(predict(&d, &zero, &[0.0; 2]) - base) / eps));
+    if estimated.hard_iron {
         for k in 0..3 {
             let mut d = zero;
             d[k] = eps * 1e3;
-            h.push((MAG.at(k), wrap_pi(predict(&zero, &d) - base) / (eps * 1e3)));
+            h.push((MAG.at(k), wrap_pi(predict(&zero, &d, &[0.0; 2]) - base) / (eps * 1e3)));
+        }
+    }
+    if estimated.soft_iron {
+        for k in 0..SOFT.len {
+            let mut ds = [0.0; 2];
+            ds[k] = eps;
+            h.push((SOFT.at(k), wrap_pi(predict(&zero, &zero, &ds) - base) / eps));
         }
     }
     Some(ScalarObs { h, residual: wrap_pi(measured - base), r: sigma_rad * sigma_rad })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn undistort_inverts_distort() {
+        let m = Vector3::new(18.0, -5.0, 42.0);
+        let s = [0.03, -0.02];
+        assert!((undistort(&distort(&m, &s), &s) - m).norm() < 1e-12);
+    }
+
+    #[test]
+    fn horizontal_soft_iron_turns_the_heading_error_with_twice_the_heading() {
+        // a level car, field 20 µT north and 45 µT down; heading error over a full circle
+        let b_ned = Vector3::new(20.0, 0.0, 45.0);
+        let s = [0.02, 0.0];
+        let err = |yaw: f64| {
+            let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            wrap_pi(heading(&distort(&(q.inverse() * b_ned), &s), 0.0, 0.0) - yaw)
+        };
+        let n = 360;
+        let (mut c1, mut s1, mut c2, mut s2, mut mean) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..n {
+            let yaw = std::f64::consts::TAU * k as f64 / n as f64;
+            let e = err(yaw);
+            mean += e / n as f64;
+            c1 += e * yaw.cos() * 2.0 / n as f64;
+            s1 += e * yaw.sin() * 2.0 / n as f64;
+            c2 += e * (2.0 * yaw).cos() * 2.0 / n as f64;
+            s2 += e * (2.0 * yaw).sin() * 2.0 / n as f64;
+        }
+        // all of it at 2ψ, of amplitude d (rad): none at ψ (that is hard iron's), no mean
+        assert!(mean.abs() < 1e-6 && c1.hypot(s1) < 1e-6, "mean {mean}, 1ψ {}", c1.hypot(s1));
+        assert!((c2.hypot(s2) - 0.02).abs() < 1e-3, "2ψ amplitude {}", c2.hypot(s2));
+    }
 }
