@@ -86,6 +86,10 @@ pub fn strapnav_cmd(args: &[&str]) -> Finished {
     }
 }
 
+/// The longest a test's run may take (the paper's 900 s in `--fast` takes a few minutes of a
+/// loaded machine's debug build).
+pub const RUN_LIMIT: std::time::Duration = std::time::Duration::from_secs(480);
+
 /// A `strapnav run` in its own prefix and output folder.
 pub struct Run {
     pub out: PathBuf,
@@ -117,12 +121,30 @@ impl Run {
     /// Wait for the launcher to exit.
     pub fn wait(mut self) -> Finished {
         let child = self.child.take().expect("running"); // ok: a Run is waited for once
+        // a run that hangs fails its test instead of the whole suite: past the limit the
+        // launcher is told to stop (SIGTERM: it stops its processes and removes the run's files)
+        let pid = child.id() as i32;
+        let (done, finished) = std::sync::mpsc::channel::<()>();
+        let watchdog = std::thread::spawn(move || {
+            let hung = finished.recv_timeout(RUN_LIMIT).is_err();
+            if hung {
+                // SAFETY: kill(2) with a valid signal on the launcher this test started
+                unsafe {
+                    libc::kill(pid, libc::SIGTERM);
+                }
+            }
+            hung
+        });
         let o = child.wait_with_output().expect("strapnav run is reaped"); // ok: test
-        Finished {
+        let _ = done.send(());
+        let hung = watchdog.join().unwrap_or(false);
+        let f = Finished {
             status: o.status,
             stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
             stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
-        }
+        };
+        assert!(!hung, "the run in {} did not end within {RUN_LIMIT:?}; it printed:\n{}", self.out.display(), f.stderr);
+        f
     }
 
     /// Start it and wait.

@@ -51,6 +51,13 @@ impl Acker {
 /// Messages a publisher may have in flight towards its slowest subscriber in lossless mode
 /// (half a subscriber's queue: the queue never fills, so nothing relies on blocking sends).
 pub const WINDOW: u64 = BUFFER as u64 / 2;
+/// An idle lossless subscriber repeats its last acknowledgement this often. Every process
+/// acknowledges on one topic, whose queues drop their oldest entries when a publisher reads
+/// late (a loaded machine): the last acknowledgement before a pause could be among them, and
+/// its publisher would then wait for credit that nobody sends again.
+pub(crate) const REACK: core::time::Duration = core::time::Duration::from_millis(50);
+/// Queue of the acknowledgement topic, per subscriber.
+const ACK_BUFFER: usize = 1024;
 /// A subscriber silent this long with messages outstanding is taken as gone.
 pub(crate) const ACK_STALE: core::time::Duration = core::time::Duration::from_secs(3);
 /// Sequence numbers: a publisher instance in the high bits, a counter in the low 40.
@@ -108,7 +115,13 @@ impl Bus {
 
     /// The acknowledgement topic: every process of the run publishes and subscribes it.
     fn ack_service(&self) -> Result<Services<Ack>, BusError> {
-        self.open_services::<Ack>(Shape { buffer: 256, ports: 32, nodes: 32, safe_overflow: true, dead_event: false })
+        self.open_services::<Ack>(Shape {
+            buffer: ACK_BUFFER,
+            ports: 32,
+            nodes: 32,
+            safe_overflow: true,
+            dead_event: false,
+        })
     }
 
     /// A data topic of the run.
@@ -173,7 +186,7 @@ impl Bus {
             let (ap, ae) = self.ack_service()?;
             let sub = ap
                 .subscriber_builder()
-                .buffer_size(256)
+                .buffer_size(ACK_BUFFER)
                 .create()
                 .map_err(|e| topic_err(topics::ACK, "create the ack subscriber")(format!("{e:?}")))?;
             let listener = ae
@@ -215,6 +228,7 @@ impl Bus {
             acker: Rc::clone(&self.acker),
             lossless: self.lossless,
             last_seq: Cell::new(None),
+            last_ack: Cell::new(None),
             lost: Cell::new(0),
         };
         // the first receive establishes this side of every connection (0.10)

@@ -1,6 +1,6 @@
 //! Typed publishers and subscribers: sequence numbers, credits, the start-up handshake, loss counting.
 
-use super::node::{ACK_STALE, Acker, COUNTER_BITS};
+use super::node::{ACK_STALE, Acker, COUNTER_BITS, REACK};
 use super::*;
 
 /// A typed publisher with its notifier; fills in the sequence number.
@@ -193,6 +193,8 @@ pub struct Sub<M: Message> {
     pub(crate) acker: Rc<Acker>,
     pub(crate) lossless: bool,
     pub(crate) last_seq: Cell<Option<u64>>,
+    /// when this subscriber last acknowledged
+    pub(crate) last_ack: Cell<Option<Instant>>,
     /// messages of the current publisher instance that never arrived (a live queue overflowed)
     pub(crate) lost: Cell<u64>,
 }
@@ -213,13 +215,15 @@ impl<M: Message> Sub<M> {
             f(*s);
             n += 1;
         }
-        // lossless: tell the publisher how far we got (its flow control); live, only that a
+        // lossless: tell the publisher how far we got (its flow control), and when idle say it
+        // again now and then (an acknowledgement can be lost: see REACK); live, only that a
         // start-up probe arrived (its handshake)
-        if n > 0
-            && (self.lossless || hello)
+        let repeat = n == 0 && self.lossless && self.last_ack.get().is_none_or(|t| t.elapsed() >= REACK);
+        if ((n > 0 && (self.lossless || hello)) || repeat)
             && let Some(seq) = self.last_seq.get()
         {
             self.acker.ack(M::TOPIC, seq);
+            self.last_ack.set(Some(Instant::now()));
         }
         Ok(n)
     }

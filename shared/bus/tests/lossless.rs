@@ -118,3 +118,61 @@ fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
         );
     }
 }
+
+#[test]
+fn a_lost_acknowledgement_does_not_leave_its_publisher_waiting() {
+    use strapnav_bus::WINDOW;
+    use strapnav_msgs::BaroSample;
+    let prefix = format!("snv{}_", std::process::id());
+    let bc = BusConfig {
+        prefix: prefix.clone(),
+        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
+        lossless: true,
+    };
+    let (a, b, c) = (Bus::open(&bc, "imu").unwrap(), Bus::open(&bc, "ins").unwrap(), Bus::open(&bc, "other").unwrap());
+    let mut p = a.publisher::<ImuSample>(1).unwrap();
+    let s = b.subscriber::<ImuSample>().unwrap();
+    let mut noise_p = c.publisher::<BaroSample>(1).unwrap();
+    // the same node subscribes another topic: its acknowledgements share one queue towards
+    // each publisher (iceoryx2 keeps one per publisher-subscriber connection)
+    let noise_s = b.subscriber::<BaroSample>().unwrap();
+    // handshakes, one thread playing both sides
+    let mut connected = false;
+    for k in 0..1000 {
+        connected = p.probe(k).unwrap() & noise_p.probe(k).unwrap();
+        if connected {
+            break;
+        }
+        s.drain(|_| {}).unwrap();
+        noise_s.drain(|_| {}).unwrap();
+    }
+    assert!(connected);
+    // the publisher uses up its credit; the subscriber takes everything and says so once
+    let mut sent = 0;
+    while p.has_credit(1) && sent < 10 * WINDOW {
+        p.send_quiet(ImuSample { t_ns: sent as i64, ..Default::default() }).unwrap();
+        sent += 1;
+    }
+    let mut got = 0u64;
+    s.drain(|_| got += 1).unwrap();
+    assert_eq!(got, sent);
+    // before the publisher reads it, the node's acknowledgements of its other topic push it
+    // out of the publisher's acknowledgement queue (which keeps the newest)
+    for k in 0..3000 {
+        noise_p.send_quiet(BaroSample { t_ns: k, ..Default::default() }).unwrap();
+        noise_s.drain(|_| {}).unwrap();
+    }
+    assert!(!p.has_credit(1), "the acknowledgement was not lost: the test shows nothing");
+    // the idle subscriber says it again within its repeat period (time-based: let it pass)
+    let start = std::time::Instant::now();
+    let mut credit = false;
+    while !credit && start.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(10));
+        s.drain(|_| {}).unwrap();
+        credit = p.has_credit(1);
+    }
+    drop((p, s, noise_p, noise_s));
+    drop((a, b, c));
+    remove_run_files(&bc).unwrap();
+    assert!(credit, "the publisher still waits for credit after {:?}", start.elapsed());
+}
