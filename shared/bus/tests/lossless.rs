@@ -129,6 +129,14 @@ fn a_lost_acknowledgement_does_not_leave_its_publisher_waiting() {
         root: std::env::temp_dir().join("strapnav-test").join(&prefix),
         lossless: true,
     };
+    // the run's files go however the test ends (declared first: dropped after the nodes)
+    struct Cleanup(BusConfig);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            let _ = remove_run_files(&self.0);
+        }
+    }
+    let _cleanup = Cleanup(bc.clone());
     let (a, b, c) = (Bus::open(&bc, "imu").unwrap(), Bus::open(&bc, "ins").unwrap(), Bus::open(&bc, "other").unwrap());
     let mut p = a.publisher::<ImuSample>(1).unwrap();
     let s = b.subscriber::<ImuSample>().unwrap();
@@ -171,8 +179,5 @@ fn a_lost_acknowledgement_does_not_leave_its_publisher_waiting() {
         s.drain(|_| {}).unwrap();
         credit = p.has_credit(1);
     }
-    drop((p, s, noise_p, noise_s));
-    drop((a, b, c));
-    remove_run_files(&bc).unwrap();
     assert!(credit, "the publisher still waits for credit after {:?}", start.elapsed());
 }
