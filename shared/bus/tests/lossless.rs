@@ -4,14 +4,15 @@ use core::time::Duration;
 use strapnav_bus::{Bus, BusConfig, Flow, event_loop, remove_run_files};
 use strapnav_msgs::{ImuSample, Message, flags};
 
+/// A lossless bus of its own for one test (`tag` keeps the tests' prefixes apart).
+fn lossless_bus(tag: &str) -> BusConfig {
+    let prefix = format!("{tag}{}_", std::process::id());
+    BusConfig { root: std::env::temp_dir().join("strapnav-test").join(&prefix), prefix, lossless: true }
+}
+
 #[test]
 fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
-    let prefix = format!("snt{}_", std::process::id());
-    let bc = BusConfig {
-        prefix: prefix.clone(),
-        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
-        lossless: true,
-    };
+    let bc = lossless_bus("snt");
     let n = 20_000i64;
     let sender = {
         let bc = bc.clone();
@@ -62,12 +63,7 @@ fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
 
 #[test]
 fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
-    let prefix = format!("snu{}_", std::process::id());
-    let bc = BusConfig {
-        prefix: prefix.clone(),
-        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
-        lossless: true,
-    };
+    let bc = lossless_bus("snu");
     let n = 50_000i64;
     let consumer = |stall: bool| {
         let bc = bc.clone();
@@ -123,12 +119,7 @@ fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
 fn a_lost_acknowledgement_does_not_leave_its_publisher_waiting() {
     use strapnav_bus::WINDOW;
     use strapnav_msgs::BaroSample;
-    let prefix = format!("snv{}_", std::process::id());
-    let bc = BusConfig {
-        prefix: prefix.clone(),
-        root: std::env::temp_dir().join("strapnav-test").join(&prefix),
-        lossless: true,
-    };
+    let bc = lossless_bus("snv");
     // the run's files go however the test ends (declared first: dropped after the nodes)
     struct Cleanup(BusConfig);
     impl Drop for Cleanup {
