@@ -52,9 +52,11 @@ impl Acker {
 /// (half a subscriber's queue: the queue never fills, so nothing relies on blocking sends).
 pub const WINDOW: u64 = BUFFER as u64 / 2;
 /// An idle lossless subscriber repeats its last acknowledgement this often. Every process
-/// acknowledges on one topic, whose queues drop their oldest entries when a publisher reads
-/// late (a loaded machine): the last acknowledgement before a pause could be among them, and
-/// its publisher would then wait for credit that nobody sends again.
+/// acknowledges on one topic, and iceoryx2 keeps one queue per connection, so a node's
+/// acknowledgements of all its topics share the queue towards each publisher, which drops its
+/// oldest entries when that publisher reads late (a loaded machine): the last acknowledgement
+/// of the publisher's own topic could be among them, and it would then wait for credit that
+/// nobody sends again.
 pub(crate) const REACK: core::time::Duration = core::time::Duration::from_millis(50);
 /// Queue of the acknowledgement topic, per subscriber.
 const ACK_BUFFER: usize = 1024;

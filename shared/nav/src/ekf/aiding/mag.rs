@@ -6,7 +6,7 @@
 use crate::ekf::state::{ATT, MAG, SOFT};
 use crate::ekf::update::ScalarObs;
 use crate::mag_aiding::heading;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use strapnav_earth::geodesy::wrap_pi;
 
 /// Which magnetometer calibration states the filter carries.
@@ -16,20 +16,19 @@ pub struct Estimated {
     pub soft_iron: bool,
 }
 
-/// The horizontal soft-iron distortion [[d, e], [e, −d]] (see [`SOFT`]) applied to a body flux.
-fn distort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
+/// The horizontal soft-iron distortion I + [[d, e], [e, −d]] (see [`SOFT`]) of a body flux.
+fn soft_iron(s: &[f64; 2]) -> Matrix3<f64> {
     let [d, e] = *s;
-    Vector3::new(m.x * (1.0 + d) + e * m.y, e * m.x + m.y * (1.0 - d), m.z)
+    Matrix3::new(1.0 + d, e, 0.0, e, 1.0 - d, 0.0, 0.0, 0.0, 1.0)
+}
+
+fn distort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
+    soft_iron(s) * m
 }
 
 /// The flux with the estimated horizontal soft iron `s` taken out (the inverse of [`distort`]).
 pub fn undistort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
-    let [d, e] = *s;
-    let det = (1.0 + d) * (1.0 - d) - e * e;
-    if det.abs() < 1e-6 {
-        return *m;
-    }
-    Vector3::new(((1.0 - d) * m.x - e * m.y) / det, (-e * m.x + (1.0 + d) * m.y) / det, m.z)
+    soft_iron(s).try_inverse().map_or(*m, |inv| inv * m)
 }
 
 /// `m_cal`: calibrated measured flux with the nominal hard and soft iron estimates taken out
