@@ -71,6 +71,7 @@ fn solution(truth: &[TruthRow], f: impl Fn(f64, &mut SolutionRow)) -> Vec<Soluti
                 mode: if r.t < 10.0 { Mode::Align } else { Mode::Nav },
                 std_ned_m: [Some(1.0); 3],
                 std_vel_ned_m_s: [Some(0.1); 3],
+                std_att_deg: [Some(0.1); 3],
             };
             f(r.t, &mut s);
             s

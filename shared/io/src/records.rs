@@ -347,14 +347,36 @@ pub struct SolutionRow {
     pub std_ned_m: [Option<f64>; 3],
     /// Filter 1-σ of the velocity error, NED (m/s).
     pub std_vel_ned_m_s: [Option<f64>; 3],
+    /// Filter 1-σ of the roll, pitch and yaw errors (deg); columns added after `std_vd`,
+    /// optional when reading.
+    pub std_att_deg: [Option<f64>; 3],
 }
 
 impl Record for SolutionRow {
     const FILE_NAME: &'static str = "solution.csv";
     const COLUMNS: &'static [&'static str] = &[
-        "t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw", "mode", "std_n", "std_e", "std_d", "std_vn",
-        "std_ve", "std_vd",
+        "t",
+        "lat",
+        "lon",
+        "h",
+        "vn",
+        "ve",
+        "vd",
+        "roll",
+        "pitch",
+        "yaw",
+        "mode",
+        "std_n",
+        "std_e",
+        "std_d",
+        "std_vn",
+        "std_ve",
+        "std_vd",
+        "std_roll",
+        "std_pitch",
+        "std_yaw",
     ];
+    const OPTIONAL_COLUMNS: &'static [&'static str] = &["std_roll", "std_pitch", "std_yaw"];
     fn parse(f: &Fields<'_>) -> Result<Self, BadRowReason> {
         let mode = f.get(10).parse().map_err(|message| BadRowReason::Invalid { column: "mode", message })?;
         let std = |i| f.opt_f64_in(i, 0.0, ACC_MAX);
@@ -370,6 +392,7 @@ impl Record for SolutionRow {
             mode,
             std_ned_m: [std(11)?, std(12)?, std(13)?],
             std_vel_ned_m_s: [std(14)?, std(15)?, std(16)?],
+            std_att_deg: [std(17)?, std(18)?, std(19)?],
         })
     }
     fn t(&self) -> f64 {
@@ -386,7 +409,7 @@ impl Record for SolutionRow {
         push_sep_f64(out, self.yaw_deg);
         out.push(',');
         out.push_str(self.mode.as_str());
-        for s in self.std_ned_m.iter().chain(&self.std_vel_ned_m_s) {
+        for s in self.std_ned_m.iter().chain(&self.std_vel_ned_m_s).chain(&self.std_att_deg) {
             push_sep_opt(out, *s);
         }
     }

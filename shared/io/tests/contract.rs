@@ -102,6 +102,8 @@ fn solution_mode_must_be_one_of_the_four() {
     let (rows, s) = read_str::<SolutionRow>(text);
     assert_eq!(rows.iter().map(|r| r.mode).collect::<Vec<_>>(), vec![Mode::Nav, Mode::Align]);
     assert_eq!(rows[1].std_ned_m, [None; 3]);
+    // a file written before the attitude 1-σ columns were added still reads
+    assert_eq!(rows[0].std_att_deg, [None; 3]);
     assert_eq!(s.bad, 1);
 }
 
@@ -157,6 +159,7 @@ proptest! {
         let sol: Vec<SolutionRow> = ts.iter().enumerate().map(|(i, &t)| SolutionRow {
             t, lat_deg: lat, lon_deg: lon, h_m: h, vel_ned_m_s: [1.0, 2.0, 3.0], roll_deg: -1.5, pitch_deg: 0.25,
             yaw_deg: 359.9, mode: Mode::ALL[i % 4], std_ned_m: [std[0], std[1], std[2]], std_vel_ned_m_s: [std[3], std[4], std[5]],
+            std_att_deg: [std[0], None, std[5]],
         }).collect();
         let (back, s) = read_str::<SolutionRow>(&write_rows(&sol));
         prop_assert_eq!(s.bad, 0);

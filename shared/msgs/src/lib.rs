@@ -218,13 +218,14 @@ message!(EkfOutput, topics::EKF);
 
 /// The navigation solution at one IMU epoch (strapdown → consumers, recorder).
 ///
-/// C layout (all little-endian, 8-byte aligned, 176 bytes):
+/// C layout (all little-endian, 8-byte aligned, 200 bytes):
 /// `int64 t_ns; uint64 seq; uint32 flags; uint32 phase; double lat_rad, lon_rad, h_m;
 /// double vel_ned_m_s[3]; double q_bn[4]; double roll_rad, pitch_rad, yaw_rad;
-/// double std_pos_ned_m[3]; double std_vel_ned_m_s[3];` — attitude ZYX from body FRD to NED,
-/// yaw from true north; std NaN before the filter runs.
+/// double std_pos_ned_m[3]; double std_vel_ned_m_s[3]; double std_att_ned_rad[3];` —
+/// attitude ZYX from body FRD to NED, yaw from true north; std NaN before the filter runs.
+/// (v2 added `std_att_ned_rad`.)
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("strapnav::NavSolution::v1")]
+#[type_name("strapnav::NavSolution::v2")]
 #[repr(C)]
 pub struct NavSolution {
     pub t_ns: i64,
@@ -242,6 +243,9 @@ pub struct NavSolution {
     pub yaw_rad: f64,
     pub std_pos_ned_m: [f64; 3],
     pub std_vel_ned_m_s: [f64; 3],
+    /// 1-σ of the attitude error as a NED rotation vector (rad): tilt about north and east,
+    /// heading about down.
+    pub std_att_ned_rad: [f64; 3],
 }
 message!(NavSolution, topics::SOLUTION);
 
@@ -310,10 +314,11 @@ mod tests {
 
     #[test]
     fn the_solution_has_the_documented_c_layout() {
-        assert_eq!(core::mem::size_of::<NavSolution>(), 176);
+        assert_eq!(core::mem::size_of::<NavSolution>(), 200);
         assert_eq!(core::mem::align_of::<NavSolution>(), 8);
         assert_eq!(core::mem::offset_of!(NavSolution, lat_rad), 24);
         assert_eq!(core::mem::offset_of!(NavSolution, std_vel_ned_m_s), 152);
+        assert_eq!(core::mem::offset_of!(NavSolution, std_att_ned_rad), 176);
     }
 
     #[test]

@@ -60,6 +60,21 @@ pub struct Solution {
     /// Filter 1-σ, NED (m, m/s); `None` before the filter runs.
     pub std_pos_ned: Option<Vector3<f64>>,
     pub std_vel_ned: Option<Vector3<f64>>,
+    /// Filter 1-σ of the attitude error as a NED rotation vector (rad); `None` before the
+    /// filter runs.
+    pub std_att_ned: Option<Vector3<f64>>,
+}
+
+impl Solution {
+    /// The attitude 1-σ as roll, pitch, yaw (rad): the NED tilt σ turned into the body's
+    /// roll and pitch axes by the heading (small roll and pitch; the north and east tilt
+    /// errors taken as uncorrelated), the heading σ as the yaw's.
+    pub fn std_roll_pitch_yaw(&self) -> Option<Vector3<f64>> {
+        let s = self.std_att_ned?;
+        let (_, _, yaw) = self.q_bn.euler_angles();
+        let (sy, cy) = yaw.sin_cos();
+        Some(Vector3::new((cy * s.x).hypot(sy * s.y), (sy * s.x).hypot(cy * s.y), s.z))
+    }
 }
 
 /// The solution the strapdown publishes at the epoch of `s` (its state, the last applied filter
@@ -83,6 +98,7 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
         mode: Mode::Align,
         std_pos_ned: out.filter(|_| navigating).map(|o| o.std_pos_ned),
         std_vel_ned: out.filter(|_| navigating).map(|o| o.std_vel_ned),
+        std_att_ned: out.filter(|_| navigating).map(|o| o.std_att),
     })
 }
 

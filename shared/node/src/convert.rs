@@ -220,6 +220,7 @@ pub fn solution_to_msg(s: &Solution, phase: InsPhase) -> m::NavSolution {
         yaw_rad: yaw,
         std_pos_ned_m: s.std_pos_ned.map(Into::into).unwrap_or([f64::NAN; 3]),
         std_vel_ned_m_s: s.std_vel_ned.map(Into::into).unwrap_or([f64::NAN; 3]),
+        std_att_ned_rad: s.std_att_ned.map(Into::into).unwrap_or([f64::NAN; 3]),
         ..Default::default()
     }
 }
@@ -234,6 +235,7 @@ pub fn solution_from_msg(s: &m::NavSolution, mode: n::Mode) -> Solution {
         mode,
         std_pos_ned: std(s.std_pos_ned_m),
         std_vel_ned: std(s.std_vel_ned_m_s),
+        std_att_ned: std(s.std_att_ned_rad),
     }
 }
 
