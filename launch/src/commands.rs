@@ -156,12 +156,24 @@ fn count_lines(path: &Path) -> u64 {
 }
 
 /// `strapnav run`: the distributed service, then the accuracy table when there is a reference.
-pub fn run(o: crate::run::RunOptions) -> Result<()> {
+/// Returns the signal that interrupted the run, if one did.
+pub fn run(o: crate::run::RunOptions) -> Result<Option<i32>> {
     if !(o.speed > 0.0 && o.speed.is_finite()) {
         anyhow::bail!("--speed {} must be a positive number", o.speed);
     }
     let started = std::time::Instant::now();
     let outcome = crate::run::run(&o)?;
+    if let Some(signal) = outcome.interrupted {
+        let at = outcome.last_t_s.map(|t| format!("event time t = {t:.2} s")).unwrap_or_else(|| "its start".into());
+        println!(
+            "run interrupted by {} at {at} after {:.1} s; {} rows recorded and exported to {}",
+            crate::run::signal_name(signal),
+            started.elapsed().as_secs_f64(),
+            outcome.rows,
+            outcome.solution.display()
+        );
+        return Ok(Some(signal));
+    }
     println!("run finished in {:.1} s; output in {}", started.elapsed().as_secs_f64(), outcome.out.display());
     if let Some(reference) = outcome.reference
         && let Ok(input) = EvalInput::load(&reference, &outcome.solution)
@@ -171,5 +183,5 @@ pub fn run(o: crate::run::RunOptions) -> Result<()> {
             Err(e) => println!("no accuracy table: {e}"),
         }
     }
-    Ok(())
+    Ok(None)
 }

@@ -1,5 +1,6 @@
 //! `strapnav`: the one command of the project (see the README).
 
+mod build;
 mod commands;
 mod echo;
 mod procs;
@@ -8,12 +9,17 @@ mod progress;
 mod run;
 
 use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(name = "strapnav", version, about = "INS/GPS/baro/magnetometer navigation for vehicles")]
 struct Cli {
+    /// Build the process binaries `run` needs before running (the `cargo strapnav` alias
+    /// passes it: cargo itself builds only this program).
+    #[arg(long, global = true, hide = true)]
+    build_services: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -104,15 +110,23 @@ fn main() -> ExitCode {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_target(false)
         .init();
+    strapnav_bus::watch_termination();
     let result = match cli.command {
         Command::Sim { scenario, seed, out } => commands::sim(&scenario, seed, &out),
         Command::Solve { dataset, out, filter, config, sets } => {
             commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets)
         }
         Command::Run { profile, dataset, out, fast, speed, sets } => {
-            commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets })
+            let build_services = cli.build_services;
+            match commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets, build_services }) {
+                // the shell's convention: 128 + the signal's number (130 SIGINT, 143 SIGTERM)
+                Ok(Some(signal)) => return ExitCode::from(128 + signal.clamp(1, 127) as u8),
+                Ok(None) => Ok(()),
+                Err(e) => Err(e),
+            }
         }
         Command::Echo { topic, run, count } => echo::echo(&topic, &run, count),
         Command::Eval { dataset, solution, json, plots } => {

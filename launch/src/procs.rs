@@ -30,6 +30,40 @@ pub(crate) fn send_signal(child: &Child, sig: i32) {
     }
 }
 
+/// Reap whoever has exited; true when nobody is left running.
+fn reap(procs: &mut [Running]) -> bool {
+    let mut alive = 0;
+    for p in procs.iter_mut() {
+        if let Some(c) = &mut p.child {
+            match c.try_wait() {
+                Ok(Some(_)) => p.child = None,
+                _ => alive += 1,
+            }
+        }
+    }
+    alive == 0
+}
+
+/// How often a stopping launcher looks whether its children have exited.
+const REAP_EVERY: Duration = Duration::from_millis(20);
+
+/// Stop a run that was interrupted: SIGTERM the drivers (their streams end as a dataset's
+/// would: END after the last sample sent), give the other stages up to `drain` to finish what
+/// they have and exit by themselves, then [`stop_all`].
+pub(crate) fn stop_in_order(procs: &mut [Running], is_driver: impl Fn(&Running) -> bool, drain: Duration) {
+    for p in procs.iter_mut().filter(|p| is_driver(p)) {
+        p.restart_at = None;
+        if let Some(c) = &p.child {
+            send_signal(c, libc::SIGTERM);
+        }
+    }
+    let start = Instant::now();
+    while !reap(procs) && start.elapsed() < drain {
+        std::thread::sleep(REAP_EVERY);
+    }
+    stop_all(procs, Duration::from_secs(3));
+}
+
 /// SIGTERM everyone still running, wait up to `grace`, SIGKILL the rest, reap all.
 pub(crate) fn stop_all(procs: &mut [Running], grace: Duration) {
     for p in procs.iter() {
@@ -39,16 +73,7 @@ pub(crate) fn stop_all(procs: &mut [Running], grace: Duration) {
     }
     let start = Instant::now();
     loop {
-        let mut alive = 0;
-        for p in procs.iter_mut() {
-            if let Some(c) = &mut p.child {
-                match c.try_wait() {
-                    Ok(Some(_)) => p.child = None,
-                    _ => alive += 1,
-                }
-            }
-        }
-        if alive == 0 {
+        if reap(procs) {
             return;
         }
         if start.elapsed() > grace {
@@ -62,7 +87,7 @@ pub(crate) fn stop_all(procs: &mut [Running], grace: Duration) {
             }
             return;
         }
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(REAP_EVERY);
     }
 }
 
@@ -74,16 +99,27 @@ pub(crate) fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: 
         .open(out.join(format!("{name}.log")))
         .with_context(|| format!("{}: cannot create the log of {name}", out.display()))?;
     let mut cmd = Command::new(binary);
-    if nice != 0 {
-        // SAFETY: runs in the child between fork and exec and only makes one syscall
-        // (setpriority is async-signal-safe); a failure leaves the default priority
-        unsafe {
-            cmd.pre_exec(move || {
+    let launcher = std::process::id();
+    // SAFETY: runs in the child between fork and exec and only makes async-signal-safe
+    // syscalls (prctl, getppid, kill, setpriority)
+    unsafe {
+        cmd.pre_exec(move || {
+            // the launcher's death (even SIGKILL) ends the run's processes: no orphans
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            if libc::getppid() as u32 != launcher {
+                // the launcher died before prctl took effect
+                libc::kill(libc::getpid(), libc::SIGTERM);
+            }
+            if nice != 0 {
+                // a failure leaves the default priority
                 libc::setpriority(libc::PRIO_PROCESS, 0, nice);
-                Ok(())
-            });
-        }
+            }
+            Ok(())
+        });
     }
+    // its own process group: a terminal's Ctrl-C reaches the launcher only, which then stops
+    // the run in order (drivers first, so everything recorded up to then is exported)
+    cmd.process_group(0);
     cmd.arg("--run")
         .arg(run_file)
         .arg("--name")
@@ -95,9 +131,18 @@ pub(crate) fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: 
         .with_context(|| format!("cannot start {}", binary.display()))
 }
 
+/// How a supervised run ended (a failure is an error).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ended {
+    /// Every process exited cleanly: the sources ran out.
+    Finished,
+    /// SIGINT or SIGTERM (the signal number) reached the launcher.
+    Interrupted(i32),
+}
+
 /// Start everyone, then watch: restart per policy, stop on a failure beyond it, end when all
 /// have exited cleanly or on SIGINT/SIGTERM.
-pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Path) -> Result<()> {
+pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Path) -> Result<Ended> {
     for p in procs.iter_mut() {
         p.child = Some(spawn(&p.binary, run_file, &p.name, p.nice, out)?);
     }
@@ -148,7 +193,7 @@ pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Pat
         return Err(e);
     }
     if exit == strapnav_bus::Exit::Terminated {
-        tracing::info!("termination requested: stopping the run");
+        return Ok(Ended::Interrupted(strapnav_bus::termination_signal().unwrap_or(libc::SIGTERM)));
     }
-    Ok(())
+    Ok(Ended::Finished)
 }

@@ -2,7 +2,7 @@
 //! policy), stop them (SIGTERM, then SIGKILL), reap them, remove the run's shared memory, and
 //! export the recorded log to `solution.csv`.
 
-use crate::procs::{Running, stop_all, supervise};
+use crate::procs::{Ended, Running, stop_all, stop_in_order, supervise};
 use crate::profile::Profile;
 use anyhow::{Context, Result, bail};
 use core::time::Duration;
@@ -21,13 +21,22 @@ pub struct RunOptions {
     pub fast: bool,
     pub speed: f64,
     pub sets: Vec<String>,
+    /// Build the process binaries first (`cargo strapnav`; see `build`).
+    pub build_services: bool,
 }
 
 /// What the run produced.
 pub struct RunOutcome {
     pub out: PathBuf,
     pub solution: PathBuf,
+    /// The dataset to evaluate against (none for an interrupted run: the table would not
+    /// describe the run the profile asked for, and writing it would delay the stop).
     pub reference: Option<PathBuf>,
+    /// SIGINT or SIGTERM stopped the run before its sources ended.
+    pub interrupted: Option<i32>,
+    /// Rows exported and the event time of the last one (s).
+    pub rows: u64,
+    pub last_t_s: Option<f64>,
 }
 
 /// Where the process binaries are: next to this executable.
@@ -147,6 +156,11 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     check_sources(&profile.sources)?;
+    let bins = binary_dir()?;
+    if o.build_services {
+        let needed: Vec<String> = profile.processes.iter().map(|p| p.binary.clone()).collect();
+        crate::build::build_services(&bins, &needed)?;
+    }
     let nav = strapnav_nav::NavConfig::default()
         .with_overrides(&nav_sets)
         .with_context(|| format!("{}: [nav]", o.profile.display()))?;
@@ -159,7 +173,6 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     let out = out.canonicalize()?;
-    let bins = binary_dir()?;
     let prefix = profile.run.prefix.clone().unwrap_or_else(unique_prefix);
     let root = profile.run.root.clone().unwrap_or_else(|| std::env::temp_dir().join("strapnav").join(&prefix));
     let bus = BusConfig { prefix: prefix.clone(), root, lossless: o.fast };
@@ -219,7 +232,20 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         });
     }
     let result = supervise(&profile, &mut procs, &run_file, &out);
-    stop_all(&mut procs, Duration::from_secs(3));
+    let interrupted = match &result {
+        Ok(Ended::Interrupted(signal)) => {
+            eprintln!(
+                "strapnav: {}: stopping the run (drivers first; what was recorded is exported)",
+                signal_name(*signal)
+            );
+            stop_in_order(&mut procs, |p| DRIVERS.contains(&binary_name(p)), Duration::from_secs(5));
+            Some(*signal)
+        }
+        _ => {
+            stop_all(&mut procs, Duration::from_secs(3));
+            None
+        }
+    };
     // every process has exited: now the run's files can go
     if let Err(e) = release_prefix(&bus) {
         tracing::warn!("cannot remove the run's shared memory: {e:#}");
@@ -245,8 +271,26 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     for p in &procs {
         report_warnings(&out.join(format!("{}.log", p.name)));
     }
-    let reference = reference_dataset(&profile.sources, &out)?;
-    Ok(RunOutcome { out, solution, reference })
+    let reference = match interrupted {
+        None => reference_dataset(&profile.sources, &out)?,
+        Some(_) => None,
+    };
+    Ok(RunOutcome { out, solution, reference, interrupted, rows: summary.rows, last_t_s: summary.last_t_s })
+}
+
+/// The drivers: the processes whose streams start the pipeline (stopped first on an interrupt).
+const DRIVERS: [&str; 4] = ["strapnav-imu", "strapnav-gps", "strapnav-baro", "strapnav-mag"];
+
+fn binary_name(p: &Running) -> &str {
+    p.binary.file_name().and_then(|n| n.to_str()).unwrap_or("")
+}
+
+pub fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        libc::SIGINT => "SIGINT",
+        libc::SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
 }
 
 /// Repeat a process's warnings and errors on the terminal (the first few; the rest are in its log).

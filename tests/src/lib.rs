@@ -118,6 +118,16 @@ impl Run {
         Self { out, prefix, child: Some(child) }
     }
 
+    /// Send `signal` to the launcher (as a terminal's Ctrl-C or a service manager would).
+    pub fn signal(&self, signal: i32) {
+        if let Some(pid) = self.child.as_ref().and_then(|c| i32::try_from(c.id()).ok()) {
+            // SAFETY: kill(2) with a valid signal on the launcher this test started
+            unsafe {
+                libc::kill(pid, signal);
+            }
+        }
+    }
+
     /// Wait for the launcher to exit.
     pub fn wait(mut self) -> Finished {
         let child = self.child.take().expect("running"); // ok: a Run is waited for once

@@ -250,3 +250,44 @@ fn bad_configuration_is_one_clear_line_and_a_failure_exit() {
         assert!(lines[0].contains(named), "{args:?}: {:?} does not name {named:?}", lines[0]);
     }
 }
+
+/// Follow a run's solution with the outside consumer until it has `count` solutions; the event
+/// time of the last one (s).
+fn follow(prefix: &str, count: u64) -> f64 {
+    let mut consumer = Command::new(nav_listener())
+        .args(["--prefix", prefix, "--count", &count.to_string()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("the consumer starts"); // ok: test
+    let mut last = String::new();
+    for line in BufReader::new(consumer.stdout.take().expect("piped")).lines() {
+        // ok: test
+        last = line.unwrap_or_default();
+    }
+    assert!(consumer.wait().is_ok_and(|s| s.success()), "the consumer failed");
+    last.split(',').next().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN)
+}
+
+#[test]
+fn an_interrupted_run_exits_128_plus_the_signal_and_exports_what_was_recorded() {
+    use std::os::unix::process::ExitStatusExt;
+    for (signal, code, name) in [(libc::SIGINT, 130, "SIGINT"), (libc::SIGTERM, 143, "SIGTERM")] {
+        let run = Run::start(&format!("interrupt-{code}"), DRIVE, &["--speed", "10"]);
+        // 20 s of event time in (2 s of wall time), far from the drive's end at 160 s
+        let seen = follow(&run.prefix, 2000);
+        assert!(seen > 15.0, "{name}: the consumer's last solution is at {seen} s");
+        run.signal(signal);
+        let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+        assert_eq!(done.status.code(), Some(code), "{name}: {:?}\n{}", done.status.signal(), done.stderr);
+        assert!(done.stdout.contains(&format!("run interrupted by {name} at event time t = ")), "{}", done.stdout);
+        assert_clean(&out, &prefix);
+        // what was recorded up to the interrupt is exported, from the first sample on, in order
+        let rows = solution(&out.join("solution.csv"));
+        let (first, last) = (rows.first().map(|r| r.t), rows.last().map(|r| r.t));
+        assert!(first.is_some_and(|t| t < 0.5), "{name}: the solution starts at {first:?} s");
+        assert!(last.is_some_and(|t| t >= seen && t < 150.0), "{name}: the solution ends at {last:?} s, seen {seen} s");
+        assert!(rows.windows(2).all(|w| w[1].t > w[0].t), "{name}: rows in time order");
+        // stopping did not wait for work the interrupted run does not need
+        assert!(!out.join("reference").exists(), "{name}: the reference dataset was simulated anyway");
+    }
+}

@@ -39,7 +39,9 @@ mod waiting;
 pub use files::{remove_run_files, run_files};
 pub use node::{Bus, NodeInfo, WINDOW};
 pub use ports::{Pub, Sub};
-pub use waiting::{Exit, Flow, event_loop, mono_ns, termination_requested, timer_loop};
+pub use waiting::{
+    Exit, Flow, event_loop, mono_ns, termination_requested, termination_signal, timer_loop, watch_termination,
+};
 
 /// Why a bus operation failed (iceoryx2's errors, named by what was being done).
 #[derive(Debug, thiserror::Error)]

@@ -106,7 +106,7 @@ impl<M: Message> Pub<M> {
             let r = ws
                 .wait_and_process_once(|_| CallbackProgression::Continue)
                 .map_err(|e| BusError::Loop(format!("{e:?}")))?;
-            if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+            if super::waiting::terminated(r) {
                 return Ok(false);
             }
             let _ = &guard;
@@ -179,7 +179,7 @@ impl<M: Message> Pub<M> {
             if done {
                 return Ok(true);
             }
-            if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+            if super::waiting::terminated(r) {
                 return Ok(false);
             }
         }

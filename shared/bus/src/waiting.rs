@@ -1,6 +1,66 @@
 //! Sleeping: the WaitSet event and timer loops, the monotonic clock, termination.
 
 use super::*;
+use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+
+/// The first SIGINT or SIGTERM this process received (0: none). Sticky, unlike iceoryx2's own
+/// flag, which the first look consumes: every later wait of the process sees it too.
+static TERMINATION: AtomicI32 = AtomicI32::new(0);
+/// iceoryx2's handlers of SIGINT and SIGTERM, called after ours.
+static CHAINED: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
+
+extern "C" fn on_termination(signal: libc::c_int) {
+    // only async-signal-safe work here: atomics, and the handler iceoryx2 installed
+    let _ = TERMINATION.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst);
+    let k = usize::from(signal == libc::SIGTERM);
+    let previous = CHAINED[k].load(Ordering::SeqCst);
+    if previous != libc::SIG_DFL && previous != libc::SIG_IGN {
+        // SAFETY: `previous` is the plain (non-SA_SIGINFO) handler iceoryx2 installed for this
+        // signal, a valid `extern "C" fn(c_int)` for the life of the process
+        let f: extern "C" fn(libc::c_int) = unsafe { core::mem::transmute(previous) };
+        f(signal);
+    }
+}
+
+/// Remember which of SIGINT or SIGTERM ends this process ([`termination_signal`]), keeping
+/// iceoryx2's handling (its WaitSets still return on them). Call once, early in `main`.
+pub fn watch_termination() {
+    static DONE: std::sync::Once = std::sync::Once::new();
+    DONE.call_once(|| {
+        // iceoryx2 installs its handlers when first asked: let it do so now, then chain ours
+        let _ = iceoryx2_bb_posix::signal::SignalHandler::last_signal();
+        for (k, signal) in [libc::SIGINT, libc::SIGTERM].into_iter().enumerate() {
+            // SAFETY: sigaction(2) with zeroed, then filled, structs we own; the handler only
+            // touches atomics and calls the previous handler
+            unsafe {
+                let mut old: libc::sigaction = core::mem::zeroed();
+                if libc::sigaction(signal, core::ptr::null(), &mut old) != 0 || old.sa_flags & libc::SA_SIGINFO != 0 {
+                    continue;
+                }
+                CHAINED[k].store(old.sa_sigaction, Ordering::SeqCst);
+                let mut new: libc::sigaction = core::mem::zeroed();
+                new.sa_sigaction = on_termination as extern "C" fn(libc::c_int) as usize;
+                new.sa_flags = old.sa_flags;
+                new.sa_mask = old.sa_mask;
+                libc::sigaction(signal, &new, core::ptr::null_mut());
+            }
+        }
+    });
+}
+
+/// SIGINT or SIGTERM, once one arrived (see [`watch_termination`]).
+pub fn termination_signal() -> Option<i32> {
+    match TERMINATION.load(Ordering::SeqCst) {
+        0 => None,
+        s => Some(s),
+    }
+}
+
+/// Whether a wait's result ends the loop: a termination request does; an interrupted wait
+/// (SIGCONT after a pause, another signal) does not, unless SIGINT/SIGTERM was the signal.
+pub(crate) fn terminated(r: WaitSetRunResult) -> bool {
+    r == WaitSetRunResult::TerminationRequest || termination_signal().is_some()
+}
 
 /// How an [`event_loop`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,7 +106,7 @@ pub fn event_loop(
         let r = ws
             .wait_and_process_once(|_| CallbackProgression::Continue)
             .map_err(|e| BusError::Loop(format!("{e:?}")))?;
-        if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+        if terminated(r) {
             return Ok(Exit::Terminated);
         }
         // drain every listener (an undrained one wakes the WaitSet again at once; and a
@@ -83,14 +143,14 @@ pub fn timer_loop(mut handler: impl FnMut() -> Result<Option<Duration>, BusError
         let r = ws
             .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, sleep)
             .map_err(|e| BusError::Loop(format!("{e:?}")))?;
-        if matches!(r, WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) {
+        if terminated(r) {
             return Ok(Exit::Terminated);
         }
     }
 }
 
-/// True once SIGINT or SIGTERM arrived (iceoryx2's handler, installed by the first WaitSet or
-/// by this call). For loops that do not sleep in a WaitSet (a `--fast` driver streaming).
+/// True once SIGINT or SIGTERM arrived. For loops that do not sleep in a WaitSet (a `--fast`
+/// driver streaming).
 pub fn termination_requested() -> bool {
-    iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+    termination_signal().is_some() || iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
 }

@@ -120,12 +120,16 @@ fn drive<M: Message>(
     let mut count = 0u64;
     let mut last_t = i64::MIN;
     let mut trace = crate::trace::Trace::new(spec, name).filter(|_| sensor == Sensor::Imu);
+    // SIGINT/SIGTERM ends the stream as its source's end would: END after the last sample
+    // sent, so every stage downstream finishes what it has and the run ends cleanly
+    let mut terminated = false;
     if spec.timing.fast {
         while let Some(m) = next()? {
             if !publisher.has_credit(1) {
                 publisher.notify()?;
                 if !publisher.wait_for_credit()? {
-                    return Ok(());
+                    terminated = true;
+                    break;
                 }
             }
             if let Some(tr) = &mut trace {
@@ -137,7 +141,8 @@ fn drive<M: Message>(
             if count.is_multiple_of(NOTIFY_EVERY) {
                 publisher.notify()?;
                 if termination_requested() {
-                    return Ok(());
+                    terminated = true;
+                    break;
                 }
             }
             if count.is_multiple_of(CHECKPOINT_EVERY) {
@@ -200,11 +205,20 @@ fn drive<M: Message>(
         if let Some(e) = failed {
             return Err(e);
         }
-        if exit == strapnav_bus::Exit::Terminated {
-            return Ok(());
-        }
+        terminated = exit == strapnav_bus::Exit::Terminated;
     }
     publisher.send(M::marker(last_t, 0, flags::END))?;
+    if terminated {
+        // not the source's end: a restart of this run's driver would go on from the checkpoint
+        tracing::info!(
+            "{name}: stopped by a termination request after {count} samples (t = {:.3} s)",
+            last_t as f64 / 1e9
+        );
+        if last_t > i64::MIN {
+            write_checkpoint(&checkpoint, last_t);
+        }
+        return Ok(());
+    }
     write_checkpoint(&checkpoint, i64::MAX);
     if withheld > 0 {
         tracing::info!("{name}: {count} samples sent, {withheld} withheld by blackout windows {:?}", faults.blackout_s);

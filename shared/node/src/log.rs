@@ -147,6 +147,8 @@ pub struct ExportSummary {
     pub mode_changes: u64,
     pub corrupt: u64,
     pub truncated: bool,
+    /// Event time of the last row (s); none when there is no row.
+    pub last_t_s: Option<f64>,
 }
 
 /// `solution.csv` from a log: every recorded solution with the mode the supervisor held at its
@@ -183,6 +185,7 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
         mode_changes: modes.len() as u64,
         corrupt: reader.corrupt,
         truncated: reader.truncated,
+        last_t_s: solutions.last().map(|s| s.t_ns as f64 / 1e9),
     })
 }
 

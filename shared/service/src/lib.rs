@@ -26,6 +26,7 @@ impl Args {
 /// Parse the arguments, set up logging, run, report.
 pub fn main(what: &str, run: fn(&Args) -> anyhow::Result<()>) -> ExitCode {
     let args = Args::parse();
+    strapnav_bus::watch_termination();
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
