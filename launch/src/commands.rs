@@ -150,6 +150,36 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
     Ok(())
 }
 
+/// One line on how a run went: how far it got, how fast, its rows by mode, where it wrote.
+fn summary_line(o: &crate::run::RunOutcome, wall_s: f64) -> String {
+    let e = &o.export;
+    let first = o.span_s.map(|(a, _)| a).unwrap_or(0.0);
+    let covered = e.last_t_s.map(|t| t - first);
+    let of_total = match o.span_s {
+        Some((a, b)) => format!(" of {:.1} s", b - a),
+        None => String::new(),
+    };
+    let pace = covered.filter(|_| wall_s > 0.0).map(|c| format!(" (×{:.2})", c / wall_s)).unwrap_or_default();
+    let [align, nav, outage, fault] = e.mode_rows;
+    let rows = format!(
+        "{} rows (ALIGN {align}, NAV {nav}, OUTAGE {outage}, FAULT {fault}), {} mode changes",
+        e.rows, e.mode_changes
+    );
+    match o.interrupted {
+        Some(signal) => format!(
+            "run interrupted by {} at event time t = {}{of_total}, after {wall_s:.1} s: {rows} recorded and exported to {}",
+            crate::run::signal_name(signal),
+            e.last_t_s.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "its start (nothing recorded)".into()),
+            o.solution.display()
+        ),
+        None => format!(
+            "run finished: {} of event time in {wall_s:.1} s{pace}; {rows}; output in {}",
+            covered.map(|c| format!("{c:.1} s")).unwrap_or_else(|| "no solution".into()),
+            o.out.display()
+        ),
+    }
+}
+
 fn count_lines(path: &Path) -> u64 {
     use std::io::BufRead;
     std::fs::File::open(path).map(|f| std::io::BufReader::new(f).split(b'\n').count() as u64).unwrap_or(0)
@@ -163,18 +193,10 @@ pub fn run(o: crate::run::RunOptions) -> Result<Option<i32>> {
     }
     let started = std::time::Instant::now();
     let outcome = crate::run::run(&o)?;
+    println!("{}", summary_line(&outcome, started.elapsed().as_secs_f64()));
     if let Some(signal) = outcome.interrupted {
-        let at = outcome.last_t_s.map(|t| format!("event time t = {t:.2} s")).unwrap_or_else(|| "its start".into());
-        println!(
-            "run interrupted by {} at {at} after {:.1} s; {} rows recorded and exported to {}",
-            crate::run::signal_name(signal),
-            started.elapsed().as_secs_f64(),
-            outcome.rows,
-            outcome.solution.display()
-        );
         return Ok(Some(signal));
     }
-    println!("run finished in {:.1} s; output in {}", started.elapsed().as_secs_f64(), outcome.out.display());
     if let Some(reference) = outcome.reference
         && let Ok(input) = EvalInput::load(&reference, &outcome.solution)
     {

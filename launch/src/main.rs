@@ -3,6 +3,7 @@
 mod build;
 mod commands;
 mod echo;
+mod monitor;
 mod procs;
 mod profile;
 mod progress;

@@ -142,7 +142,13 @@ pub(crate) enum Ended {
 
 /// Start everyone, then watch: restart per policy, stop on a failure beyond it, end when all
 /// have exited cleanly or on SIGINT/SIGTERM.
-pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Path, out: &Path) -> Result<Ended> {
+pub(crate) fn supervise(
+    profile: &Profile,
+    procs: &mut [Running],
+    run_file: &Path,
+    out: &Path,
+    on_tick: &mut dyn FnMut() -> Result<()>,
+) -> Result<Ended> {
     for p in procs.iter_mut() {
         p.child = Some(spawn(&p.binary, run_file, &p.name, p.nice, out)?);
     }
@@ -150,6 +156,10 @@ pub(crate) fn supervise(profile: &Profile, procs: &mut [Running], run_file: &Pat
         profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
     let mut failure: Option<anyhow::Error> = None;
     let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(50)), || {
+        if let Err(e) = on_tick() {
+            failure = Some(e);
+            return Ok(Flow::Stop);
+        }
         for p in procs.iter_mut() {
             if let Some(at) = p.restart_at
                 && Instant::now() >= at

@@ -2,6 +2,7 @@
 //! policy), stop them (SIGTERM, then SIGKILL), reap them, remove the run's shared memory, and
 //! export the recorded log to `solution.csv`.
 
+use crate::monitor::{Clock, Monitor};
 use crate::procs::{Ended, Running, stop_all, stop_in_order, supervise};
 use crate::profile::Profile;
 use anyhow::{Context, Result, bail};
@@ -34,9 +35,10 @@ pub struct RunOutcome {
     pub reference: Option<PathBuf>,
     /// SIGINT or SIGTERM stopped the run before its sources ended.
     pub interrupted: Option<i32>,
-    /// Rows exported and the event time of the last one (s).
-    pub rows: u64,
-    pub last_t_s: Option<f64>,
+    /// What the export wrote (rows, modes, the last row's time).
+    pub export: strapnav_node::log::ExportSummary,
+    /// Event times of the first and last IMU sample of the sources, when known.
+    pub span_s: Option<(f64, f64)>,
 }
 
 /// Where the process binaries are: next to this executable.
@@ -182,6 +184,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         None => default_date(&profile.sources)?,
     };
     let spec = RunSpec {
+        launcher_pid: std::process::id(),
         bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
         timing: Timing {
             fast: o.fast,
@@ -190,7 +193,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             heartbeat_s: 0.1,
             // live: the IMU's first sample is due now, the rest at `speed` × real time
             origin_ns: if o.fast { 0 } else { first_imu_time(&profile.sources)? },
-            epoch_mono_ns: strapnav_bus::mono_ns(),
+            // given on sys/start once every driver is connected
+            epoch_mono_ns: 0,
             trace: profile.run.trace,
         },
         date,
@@ -231,7 +235,12 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             finished: false,
         });
     }
-    let result = supervise(&profile, &mut procs, &run_file, &out);
+    let drivers = procs.iter().filter(|p| DRIVERS.contains(&binary_name(p))).count();
+    let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed });
+    let span_s = imu_span(&profile.sources);
+    let mut monitor = Monitor::new(&bus, clock, drivers, span_s)?;
+    let result = supervise(&profile, &mut procs, &run_file, &out, &mut || monitor.tick());
+    monitor.finish();
     let interrupted = match &result {
         Ok(Ended::Interrupted(signal)) => {
             eprintln!(
@@ -261,13 +270,6 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             summary.truncated
         );
     }
-    println!(
-        "{}: {} rows, {} mode changes, from {} recorded messages",
-        solution.display(),
-        summary.rows,
-        summary.mode_changes,
-        summary.frames
-    );
     for p in &procs {
         report_warnings(&out.join(format!("{}.log", p.name)));
     }
@@ -275,7 +277,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         None => reference_dataset(&profile.sources, &out)?,
         Some(_) => None,
     };
-    Ok(RunOutcome { out, solution, reference, interrupted, rows: summary.rows, last_t_s: summary.last_t_s })
+    Ok(RunOutcome { out, solution, reference, interrupted, export: summary, span_s })
 }
 
 /// The drivers: the processes whose streams start the pipeline (stopped first on an interrupt).
@@ -304,6 +306,17 @@ fn report_warnings(log: &Path) {
     if lines.len() > SHOWN {
         eprintln!("… {} more in {}", lines.len() - SHOWN, log.display());
     }
+}
+
+/// Event times (s) of the IMU stream's first and last samples, when cheaply known (the
+/// progress bar's length): a dataset's file, read at both ends, or a simulation's scenario.
+fn imu_span(sources: &BTreeMap<Sensor, SourceSpec>) -> Option<(f64, f64)> {
+    let first = first_imu_time(sources).ok()? as f64 / 1e9;
+    let last = match sources.get(&Sensor::Imu)? {
+        SourceSpec::Dataset { dir } => strapnav_io::last_time(&dir.join("imu.csv")).ok()??,
+        SourceSpec::Sim { scenario, .. } => strapnav_sim::Scenario::load(scenario).ok()?.vehicle.end_s,
+    };
+    Some((first, last))
 }
 
 /// Event time of the IMU stream's first sample (the live run's clock starts there).

@@ -47,6 +47,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut epoch = 0u64;
     let mut refused = 0u64;
     let mut heartbeat_sent = i64::MIN;
+    // IMU samples before the first solution (no position yet), and solutions published
+    let (mut unpublished, mut published) = (0u64, 0u64);
 
     let ack_ins = ins_pub.ack_listener();
     let ack_sol = sol_pub.ack_listener();
@@ -126,9 +128,21 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                             tracing::warn!("{}: {w}", args.name);
                         }
                         // the solution first: it is what consumers wait for
+                        let sol = solution_for(&strapdown, &state);
+                        match (&sol, published) {
+                            (None, 0) => unpublished += 1,
+                            (Some(sol), 0) if unpublished > 0 => tracing::warn!(
+                                "{}: first solution at t = {:.3} s: the {unpublished} IMU samples before it came \
+                                 before any GPS position (nothing to publish without one)",
+                                args.name,
+                                sol.t_ns as f64 / 1e9
+                            ),
+                            _ => {}
+                        }
                         if is_published(epoch, decimation)
-                            && let Some(sol) = solution_for(&strapdown, &state)
+                            && let Some(sol) = sol
                         {
+                            published += 1;
                             sol_pub.send_quiet(convert::solution_to_msg(&sol, state.phase))?;
                             if let Some(tr) = &mut trace {
                                 tr.sent(sol.t_ns);

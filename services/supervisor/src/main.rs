@@ -7,7 +7,7 @@ use core::time::Duration;
 use std::collections::BTreeMap;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
-use strapnav_nav::supervisor::Supervisor;
+use strapnav_nav::supervisor::{GpsState, Supervisor};
 use strapnav_node::convert;
 use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -28,6 +28,29 @@ fn name_bytes(s: &str) -> [u8; 32] {
     b
 }
 
+/// The run's status goes out this often (wall time): progress displays, dashboards.
+const STATUS_EVERY: Duration = Duration::from_millis(250);
+
+fn status(sup: &Supervisor, t_ns: i64, has_gps: bool) -> m::RunStatus {
+    let gps = if !has_gps {
+        m::gps_state::NONE
+    } else {
+        match sup.gps_state(t_ns) {
+            GpsState::Waiting => m::gps_state::WAITING,
+            GpsState::Valid => m::gps_state::VALID,
+            GpsState::Lost => m::gps_state::LOST,
+            GpsState::Rejected => m::gps_state::REJECTED,
+        }
+    };
+    m::RunStatus {
+        t_ns,
+        mode: convert::mode_code(sup.mode()),
+        gps,
+        last_fix_ns: sup.last_good_fix_ns().unwrap_or(i64::MIN),
+        ..Default::default()
+    }
+}
+
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
@@ -37,6 +60,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let ekf: Option<Sub<m::EkfOutput>> = Some(bus.subscriber()?);
     let mut mode_pub: Pub<m::ModeChange> = bus.publisher(spec.expected(m::topics::MODE))?;
     let mut health_pub: Pub<m::Health> = bus.publisher(0)?;
+    let mut status_pub: Pub<m::RunStatus> = bus.publisher(0)?;
 
     let mut merger: Merger<Ev> = Merger::new(3);
     if gps.is_none() {
@@ -66,10 +90,15 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut alive: BTreeMap<i32, String> = BTreeMap::new();
     let mut last_t = i64::MIN;
     let mut last_sweep = std::time::Instant::now();
+    let mut last_status: Option<std::time::Instant> = None;
+    let has_gps = gps.is_some();
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
-    event_loop(waits, Duration::from_millis(100), Some(Duration::from_secs(1)), || {
+    event_loop(waits, Duration::from_millis(100), Some(STATUS_EVERY), || {
         drain(&mut merger)?;
+        // a process that subscribes to the mode or health late learns the last one at once
+        mode_pub.serve_late_joiners()?;
+        health_pub.serve_late_joiners()?;
         loop {
             if fast && !mode_pub.has_credit(4) {
                 break;
@@ -91,6 +120,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 tracing::info!("{}: {:?} at {:.2} s: {}", args.name, c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
                 mode_pub.send(convert::mode_to_msg(&c))?;
             }
+        }
+        if last_status.is_none_or(|at| at.elapsed() >= STATUS_EVERY) && last_t > i64::MIN {
+            last_status = Some(std::time::Instant::now());
+            status_pub.send(status(&sup, last_t, has_gps))?;
         }
         if last_sweep.elapsed() >= Duration::from_secs(1) {
             last_sweep = std::time::Instant::now();
@@ -136,6 +169,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         }
         Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
     })?;
+    if last_t > i64::MIN {
+        status_pub.send(status(&sup, last_t, has_gps))?;
+    }
+    status_pub.send(m::RunStatus::marker(i64::MAX, 0, flags::END))?;
     mode_pub.send(m::ModeChange::marker(i64::MAX, 0, flags::END))?;
     health_pub.send(m::Health::marker(i64::MAX, 0, flags::END))?;
     warn_lost(&args.name, ins.as_ref());

@@ -18,6 +18,8 @@ pub(crate) struct Shape {
     safe_overflow: bool,
     /// a data topic: at most MAX_PUBLISHERS publishers, and an event when one dies
     dead_event: bool,
+    /// samples kept for late joiners
+    history: usize,
 }
 
 /// A process's connection to the run's bus.
@@ -123,7 +125,14 @@ impl Bus {
             nodes: 32,
             safe_overflow: true,
             dead_event: false,
+            history: 0,
         })
+    }
+
+    /// Whether `M`'s topic delivers losslessly in this run (`--fast`, and not a topic that
+    /// never blocks).
+    pub(crate) fn lossless_for<M: Message>(&self) -> bool {
+        self.lossless && !M::NEVER_BLOCKS
     }
 
     /// A data topic of the run.
@@ -132,8 +141,9 @@ impl Bus {
             buffer: BUFFER,
             ports: MAX_SUBSCRIBERS,
             nodes: MAX_NODES,
-            safe_overflow: !self.lossless,
+            safe_overflow: !self.lossless_for::<M>(),
             dead_event: true,
+            history: M::HISTORY,
         })
     }
 
@@ -146,7 +156,7 @@ impl Bus {
             .node
             .service_builder(&name)
             .publish_subscribe::<M>()
-            .history_size(0)
+            .history_size(shape.history)
             .subscriber_max_buffer_size(shape.buffer)
             .subscriber_max_borrowed_samples(4)
             .max_publishers(publishers)
@@ -171,8 +181,9 @@ impl Bus {
     /// A publisher of `M` expecting `expected_subscribers` (for the handshake).
     pub fn publisher<M: Message>(&self, expected_subscribers: usize) -> Result<Pub<M>, BusError> {
         let (pubsub, event) = self.service::<M>()?;
+        let lossless = self.lossless_for::<M>();
         let strategy =
-            if self.lossless { BackpressureStrategy::RetryUntilDelivered } else { BackpressureStrategy::DiscardData };
+            if lossless { BackpressureStrategy::RetryUntilDelivered } else { BackpressureStrategy::DiscardData };
         let publisher = pubsub
             .publisher_builder()
             .max_loaned_samples(2)
@@ -207,8 +218,9 @@ impl Bus {
             instance,
             expected: expected_subscribers,
             acks,
-            lossless: self.lossless,
+            lossless,
             budget: 0,
+            seen_subscribers: 0,
         })
     }
 
@@ -228,7 +240,7 @@ impl Bus {
             subscriber,
             listener,
             acker: Rc::clone(&self.acker),
-            lossless: self.lossless,
+            lossless: self.lossless_for::<M>(),
             last_seq: Cell::new(None),
             last_ack: Cell::new(None),
             lost: Cell::new(0),

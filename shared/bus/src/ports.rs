@@ -16,6 +16,8 @@ pub struct Pub<M: Message> {
     pub(crate) lossless: bool,
     /// credit known without reading the acknowledgements again
     pub(crate) budget: u64,
+    /// subscribers at the last [`Pub::serve_late_joiners`]
+    pub(crate) seen_subscribers: usize,
 }
 
 /// A publisher's view of its subscribers' acknowledgements.
@@ -45,6 +47,26 @@ impl<M: Message> Pub<M> {
         self.seq += 1;
         m.set_seq(self.seq);
         self.publisher.send_copy(m).map_err(|e| topic_err(M::TOPIC, "send")(format!("{e:?}")))
+    }
+
+    /// Connect subscribers that joined since the last send, delivering the topic's history to
+    /// them (a publisher that sends rarely calls this on every wake-up, so a late joiner learns
+    /// the last message at once).
+    pub fn update_connections(&self) -> Result<(), BusError> {
+        use iceoryx2::port::update_connections::UpdateConnections as _;
+        self.publisher.update_connections().map_err(|e| topic_err(M::TOPIC, "update its connections")(format!("{e:?}")))
+    }
+
+    /// Give subscribers that joined since the last call the topic's history at once, and wake
+    /// them (for a publisher of rare messages, called on every wake-up; cheap otherwise).
+    pub fn serve_late_joiners(&mut self) -> Result<(), BusError> {
+        let n = self.subscribers();
+        if n != self.seen_subscribers {
+            self.seen_subscribers = n;
+            self.update_connections()?;
+            self.notify()?;
+        }
+        Ok(())
     }
 
     /// Wake the subscribers.

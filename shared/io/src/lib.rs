@@ -18,6 +18,6 @@ pub mod records;
 pub mod writer;
 
 pub use dataset::{Dataset, DatasetError, DatasetMeta, FORMAT_VERSION};
-pub use reader::{BadRow, BadRowReason, BadRowSummary, CsvError, CsvReader, Fields, Record};
+pub use reader::{BadRow, BadRowReason, BadRowSummary, CsvError, CsvReader, Fields, Record, last_time};
 pub use records::{BaroRow, CheckpointRow, GpsFixData, GpsRow, ImuRow, MagRow, Mode, SolutionRow, TruthRow};
 pub use writer::CsvWriter;

@@ -336,3 +336,27 @@ impl<R: Record> Iterator for CsvReader<R> {
         }
     }
 }
+
+/// The `t` of a file's last row that has one, read from its end (for a progress display's
+/// total: no need to read a long file through). `None`: no such row.
+pub fn last_time(path: &Path) -> Result<Option<f64>, CsvError> {
+    use std::io::{Read, Seek, SeekFrom};
+    const TAIL: u64 = 1 << 16;
+    let open_err = |source| CsvError::Open { path: path.to_path_buf(), source };
+    let mut file = File::open(path).map_err(open_err)?;
+    let mut header = String::new();
+    BufReader::new(&mut file).read_line(&mut header).map_err(|source| CsvError::Read {
+        path: path.to_path_buf(),
+        line: 1,
+        source,
+    })?;
+    let Some(col) = header.trim_start_matches('\u{feff}').trim().split(',').position(|c| c.trim() == "t") else {
+        return Ok(None);
+    };
+    let len = file.metadata().map_err(open_err)?.len();
+    file.seek(SeekFrom::Start(len.saturating_sub(TAIL))).map_err(open_err)?;
+    let mut tail = Vec::new();
+    file.read_to_end(&mut tail).map_err(open_err)?;
+    let text = String::from_utf8_lossy(&tail);
+    Ok(text.lines().rev().filter_map(|l| l.split(',').nth(col)?.trim().parse::<f64>().ok()).find(|t| t.is_finite()))
+}

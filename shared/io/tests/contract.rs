@@ -270,3 +270,18 @@ mod manifest {
         fs::remove_dir_all(&d).unwrap();
     }
 }
+
+#[test]
+fn the_last_time_is_read_from_the_end_past_a_bad_last_line() {
+    let path = std::env::temp_dir().join(format!("strapnav-last-t-{}.csv", std::process::id()));
+    let mut text = String::from("gx,t,gy\n");
+    for k in 0..20_000 {
+        text.push_str(&format!("0.1,{}.5,0.2\n", k));
+    }
+    text.push_str("0.1,garbage,0.2\n\n");
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(strapnav_io::last_time(&path).unwrap(), Some(19_999.5));
+    std::fs::write(&path, "gx,gy\n1,2\n").unwrap();
+    assert_eq!(strapnav_io::last_time(&path).unwrap(), None, "no t column");
+    std::fs::remove_file(&path).unwrap();
+}

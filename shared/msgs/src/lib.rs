@@ -38,6 +38,68 @@ pub mod topics {
     pub const ALL: [&str; 9] = [IMU, GPS, BARO, MAG, INS, EKF, SOLUTION, MODE, HEALTH];
     /// Flow control of lossless replay: subscribers say how far they have read (not recorded).
     pub const ACK: &str = "strapnav/sys/ack";
+    /// A live run's clock: when its first IMU sample is due (the launcher, once every driver
+    /// is connected; not recorded).
+    pub const START: &str = "strapnav/sys/start";
+    /// The run's progress a few times a second: event time, mode, GPS state (the supervisor;
+    /// not recorded).
+    pub const STATUS: &str = "strapnav/sys/status";
+    /// The run's own plumbing, beside [`ALL`].
+    pub const CONTROL: [&str; 3] = [ACK, START, STATUS];
+}
+
+/// Navigation modes on the wire ([`ModeChange::mode`], [`RunStatus::mode`]).
+pub mod mode {
+    pub const STARTUP: u32 = 0;
+    pub const ALIGN: u32 = 1;
+    pub const NAV: u32 = 2;
+    pub const OUTAGE: u32 = 3;
+    pub const FAULT: u32 = 4;
+    /// Each code's name, indexed by the code (as `solution.csv` spells them).
+    pub const NAMES: [&str; 5] = ["STARTUP", "ALIGN", "NAV", "OUTAGE", "FAULT"];
+}
+
+/// Why the mode changed ([`ModeChange::reason`]); the codes are part of the contract: new
+/// reasons get new numbers, none is ever reused.
+pub mod reason {
+    pub const ALIGNMENT_STARTED: u32 = 0;
+    pub const ALIGNMENT_RESTARTED: u32 = 1;
+    pub const ALIGNED: u32 = 2;
+    pub const ALIGNED_WITHOUT_GPS: u32 = 3;
+    pub const GPS_TIMEOUT: u32 = 4;
+    pub const GPS_INVALID: u32 = 5;
+    pub const GPS_POOR_ACCURACY: u32 = 6;
+    pub const GPS_REJECTED: u32 = 7;
+    pub const GPS_RECOVERED: u32 = 8;
+    pub const IMU_STALE: u32 = 9;
+    pub const IMU_RECOVERED: u32 = 10;
+    pub const FILTER_DIVERGED: u32 = 11;
+    /// Each code's name, indexed by the code.
+    pub const NAMES: [&str; 12] = [
+        "ALIGNMENT_STARTED",
+        "ALIGNMENT_RESTARTED",
+        "ALIGNED",
+        "ALIGNED_WITHOUT_GPS",
+        "GPS_TIMEOUT",
+        "GPS_INVALID",
+        "GPS_POOR_ACCURACY",
+        "GPS_REJECTED",
+        "GPS_RECOVERED",
+        "IMU_STALE",
+        "IMU_RECOVERED",
+        "FILTER_DIVERGED",
+    ];
+}
+
+/// The GPS stream's state on the wire ([`RunStatus::gps`]).
+pub mod gps_state {
+    /// The run has no GPS stream.
+    pub const NONE: u32 = 0;
+    pub const WAITING: u32 = 1;
+    pub const VALID: u32 = 2;
+    pub const LOST: u32 = 3;
+    pub const REJECTED: u32 = 4;
+    pub const NAMES: [&str; 5] = ["NONE", "WAITING", "VALID", "LOST", "REJECTED"];
 }
 
 /// What every message starts with.
@@ -46,6 +108,12 @@ pub trait Message:
 {
     /// Topic the message travels on.
     const TOPIC: &'static str;
+    /// Messages the topic keeps for a subscriber that joins late (iceoryx2 history): the last
+    /// mode, health event, start and status reach a late joiner at once, like a latched topic.
+    const HISTORY: usize = 0;
+    /// The topic never holds its publisher back, in `--fast` runs too (a reader that is slow
+    /// misses intermediate messages): the run's start and status.
+    const NEVER_BLOCKS: bool = false;
     fn t_ns(&self) -> i64;
     fn seq(&self) -> u64;
     fn flags(&self) -> u32;
@@ -65,8 +133,13 @@ pub trait Message:
 
 macro_rules! message {
     ($t:ident, $topic:expr) => {
+        message!($t, $topic, history = 0, never_blocks = false);
+    };
+    ($t:ident, $topic:expr, history = $h:expr, never_blocks = $nb:expr) => {
         impl Message for $t {
             const TOPIC: &'static str = $topic;
+            const HISTORY: usize = $h;
+            const NEVER_BLOCKS: bool = $nb;
             fn t_ns(&self) -> i64 {
                 self.t_ns
             }
@@ -257,13 +330,13 @@ pub struct ModeChange {
     pub t_ns: i64,
     pub seq: u64,
     pub flags: u32,
-    /// 0 STARTUP, 1 ALIGN, 2 NAV, 3 OUTAGE, 4 FAULT.
+    /// [`mode`] code: 0 STARTUP, 1 ALIGN, 2 NAV, 3 OUTAGE, 4 FAULT.
     pub mode: u32,
-    /// Reason code (see the supervisor's reasons, in declaration order).
+    /// [`reason`] code.
     pub reason: u32,
     pub _reserved: u32,
 }
-message!(ModeChange, topics::MODE);
+message!(ModeChange, topics::MODE, history = 1, never_blocks = false);
 
 /// Process liveness as the supervisor sees it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
@@ -282,7 +355,7 @@ pub struct Health {
     /// Node name, NUL-padded UTF-8.
     pub node: [u8; 32],
 }
-message!(Health, topics::HEALTH);
+message!(Health, topics::HEALTH, history = 1, never_blocks = false);
 
 /// Flow control (`--fast` replay): a subscriber has received every message of `topic` up to
 /// the publisher's sequence number `received`.
@@ -300,6 +373,43 @@ pub struct Ack {
     pub received: u64,
 }
 message!(Ack, topics::ACK);
+
+/// A live run's clock (launcher → drivers): event time `t_ns` is due at `epoch_mono_ns` on
+/// the host's monotonic clock (CLOCK_MONOTONIC, ns), every later time at `speed` × real time.
+/// Sent once every driver is connected, and repeated, so a restarted driver rejoins the same
+/// timeline.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::RunStart::v1")]
+#[repr(C)]
+pub struct RunStart {
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    pub _reserved: u32,
+    pub epoch_mono_ns: i64,
+    pub speed: f64,
+}
+message!(RunStart, topics::START, history = 1, never_blocks = true);
+
+/// The run's progress (supervisor → launcher, dashboards), a few times a second of wall time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("strapnav::RunStatus::v1")]
+#[repr(C)]
+pub struct RunStatus {
+    /// The supervisor's event time: every input up to it is handled.
+    pub t_ns: i64,
+    pub seq: u64,
+    pub flags: u32,
+    /// As [`ModeChange::mode`].
+    pub mode: u32,
+    /// [`gps_state`] code: 0 no GPS stream in the run, 1 no good fix yet, 2 valid, 3 lost
+    /// (timeout, no fix or poor accuracy), 4 rejected by the filter.
+    pub gps: u32,
+    pub _reserved: u32,
+    /// Event time of the last good fix (ns); `i64::MIN`: none yet.
+    pub last_fix_ns: i64,
+}
+message!(RunStatus, topics::STATUS, history = 1, never_blocks = true);
 
 impl Health {
     pub fn node_name(&self) -> String {

@@ -23,6 +23,21 @@ pub struct Supervisor {
     /// late input (a fix delayed past a deadline already declared, in live runs) causes one
     last_change_ns: i64,
     changes: Vec<ModeChange>,
+    /// a valid fix has been seen (even one too inaccurate to use)
+    seen_gps: bool,
+}
+
+/// The GPS stream's state, as the supervisor judges it (the run's status).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GpsState {
+    /// No good fix yet.
+    Waiting,
+    /// Good fixes within the timeout.
+    Valid,
+    /// Timed out, no fix reported, or accuracy too poor.
+    Lost,
+    /// The filter rejects its fixes repeatedly.
+    Rejected,
 }
 
 impl Supervisor {
@@ -40,11 +55,28 @@ impl Supervisor {
             before_fault: None,
             last_change_ns: i64::MIN,
             changes: Vec::new(),
+            seen_gps: false,
         }
     }
 
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// The GPS stream as the mode machine sees it at `t_ns`.
+    pub fn gps_state(&self, t_ns: i64) -> GpsState {
+        match self.last_good_fix_ns {
+            None if self.seen_gps => GpsState::Lost,
+            None => GpsState::Waiting,
+            Some(_) if self.consecutive_rejections >= self.rejections_for_outage => GpsState::Rejected,
+            Some(_) if self.gps_good(t_ns) => GpsState::Valid,
+            Some(_) => GpsState::Lost,
+        }
+    }
+
+    /// Event time of the last good fix.
+    pub fn last_good_fix_ns(&self) -> Option<i64> {
+        self.last_good_fix_ns
     }
 
     /// Transitions since the last call.
@@ -120,6 +152,7 @@ impl Supervisor {
     /// A GPS report.
     pub fn on_gps(&mut self, f: &GpsFix) {
         self.advance(f.t_ns);
+        self.seen_gps |= f.valid;
         let accurate = f.hacc_m.is_none_or(|h| h <= self.max_hacc);
         if f.valid && accurate {
             self.last_good_fix_ns = Some(f.t_ns);
@@ -185,6 +218,37 @@ mod tests {
         assert_eq!(outage.t_ns, 2_000_000_000, "0.5 s + 1.5 s");
         assert_eq!(outage.reason, Reason::GpsTimeout);
         assert_eq!(changes.last().unwrap().reason, Reason::GpsRecovered);
+    }
+
+    #[test]
+    fn the_gps_state_follows_the_fixes_the_timeout_and_the_rejections() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        assert_eq!(s.gps_state(0), GpsState::Waiting);
+        s.on_gps(&fix(1.0));
+        assert_eq!(s.gps_state(2_000_000_000), GpsState::Valid);
+        assert_eq!(s.gps_state(2_500_000_000), GpsState::Lost, "1.5 s after the last fix");
+        s.on_gps(&GpsFix::no_fix(3_000_000_000));
+        s.on_gps(&fix(4.0));
+        for k in 0..NavConfig::default().supervisor.rejections_for_outage {
+            s.on_ekf(&EkfOutput { gps_rejected: true, ..ekf_at(4.0 + f64::from(k) * 0.01) });
+        }
+        assert_eq!(s.gps_state(4_100_000_000), GpsState::Rejected);
+    }
+
+    fn ekf_at(t_s: f64) -> EkfOutput {
+        use nalgebra::Vector3;
+        EkfOutput {
+            t_ns: (t_s * 1e9) as i64,
+            seq: 0,
+            correction: Default::default(),
+            output_offset: Default::default(),
+            std_pos_ned: Vector3::zeros(),
+            std_vel_ned: Vector3::zeros(),
+            std_att: Vector3::zeros(),
+            gps_rejected: false,
+            gps_fused: false,
+            diverged: false,
+        }
     }
 
     #[test]

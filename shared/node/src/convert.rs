@@ -239,35 +239,109 @@ pub fn solution_from_msg(s: &m::NavSolution, mode: n::Mode) -> Solution {
     }
 }
 
-const MODES: [n::Mode; 5] = [n::Mode::Startup, n::Mode::Align, n::Mode::Nav, n::Mode::Outage, n::Mode::Fault];
-const REASONS: [n::Reason; 12] = [
-    n::Reason::AlignmentStarted,
-    n::Reason::AlignmentRestarted,
-    n::Reason::Aligned,
-    n::Reason::AlignedWithoutGps,
-    n::Reason::GpsTimeout,
-    n::Reason::GpsInvalid,
-    n::Reason::GpsPoorAccuracy,
-    n::Reason::GpsRejected,
-    n::Reason::GpsRecovered,
-    n::Reason::ImuStale,
-    n::Reason::ImuRecovered,
-    n::Reason::FilterDiverged,
+/// The wire code of a mode (the contract's [`m::mode`]).
+pub fn mode_code(mode: n::Mode) -> u32 {
+    match mode {
+        n::Mode::Startup => m::mode::STARTUP,
+        n::Mode::Align => m::mode::ALIGN,
+        n::Mode::Nav => m::mode::NAV,
+        n::Mode::Outage => m::mode::OUTAGE,
+        n::Mode::Fault => m::mode::FAULT,
+    }
+}
+
+/// The mode of a wire code; an unknown code is FAULT (never NAV by accident).
+pub fn mode_of(code: u32) -> n::Mode {
+    match code {
+        m::mode::STARTUP => n::Mode::Startup,
+        m::mode::ALIGN => n::Mode::Align,
+        m::mode::NAV => n::Mode::Nav,
+        m::mode::OUTAGE => n::Mode::Outage,
+        _ => n::Mode::Fault,
+    }
+}
+
+/// Every reason with its wire code (the contract's [`m::reason`]).
+pub const REASONS: [(n::Reason, u32); 12] = [
+    (n::Reason::AlignmentStarted, m::reason::ALIGNMENT_STARTED),
+    (n::Reason::AlignmentRestarted, m::reason::ALIGNMENT_RESTARTED),
+    (n::Reason::Aligned, m::reason::ALIGNED),
+    (n::Reason::AlignedWithoutGps, m::reason::ALIGNED_WITHOUT_GPS),
+    (n::Reason::GpsTimeout, m::reason::GPS_TIMEOUT),
+    (n::Reason::GpsInvalid, m::reason::GPS_INVALID),
+    (n::Reason::GpsPoorAccuracy, m::reason::GPS_POOR_ACCURACY),
+    (n::Reason::GpsRejected, m::reason::GPS_REJECTED),
+    (n::Reason::GpsRecovered, m::reason::GPS_RECOVERED),
+    (n::Reason::ImuStale, m::reason::IMU_STALE),
+    (n::Reason::ImuRecovered, m::reason::IMU_RECOVERED),
+    (n::Reason::FilterDiverged, m::reason::FILTER_DIVERGED),
 ];
 
-pub fn mode_to_msg(c: &n::ModeChange) -> m::ModeChange {
-    m::ModeChange {
-        t_ns: c.t_ns,
-        mode: MODES.iter().position(|x| *x == c.mode).unwrap_or(0) as u32,
-        reason: REASONS.iter().position(|x| *x == c.reason).unwrap_or(0) as u32,
-        ..Default::default()
+/// The wire code of a reason.
+pub fn reason_code(reason: n::Reason) -> u32 {
+    // exhaustive: a new reason does not compile until it has its code here
+    match reason {
+        n::Reason::AlignmentStarted => m::reason::ALIGNMENT_STARTED,
+        n::Reason::AlignmentRestarted => m::reason::ALIGNMENT_RESTARTED,
+        n::Reason::Aligned => m::reason::ALIGNED,
+        n::Reason::AlignedWithoutGps => m::reason::ALIGNED_WITHOUT_GPS,
+        n::Reason::GpsTimeout => m::reason::GPS_TIMEOUT,
+        n::Reason::GpsInvalid => m::reason::GPS_INVALID,
+        n::Reason::GpsPoorAccuracy => m::reason::GPS_POOR_ACCURACY,
+        n::Reason::GpsRejected => m::reason::GPS_REJECTED,
+        n::Reason::GpsRecovered => m::reason::GPS_RECOVERED,
+        n::Reason::ImuStale => m::reason::IMU_STALE,
+        n::Reason::ImuRecovered => m::reason::IMU_RECOVERED,
+        n::Reason::FilterDiverged => m::reason::FILTER_DIVERGED,
     }
+}
+
+/// The reason of a wire code (`None`: unknown, e.g. from a newer publisher).
+pub fn reason_of(code: u32) -> Option<n::Reason> {
+    REASONS.iter().find(|(_, c)| *c == code).map(|(r, _)| *r)
+}
+
+pub fn mode_to_msg(c: &n::ModeChange) -> m::ModeChange {
+    m::ModeChange { t_ns: c.t_ns, mode: mode_code(c.mode), reason: reason_code(c.reason), ..Default::default() }
 }
 
 pub fn mode_from_msg(c: &m::ModeChange) -> n::ModeChange {
     n::ModeChange {
         t_ns: c.t_ns,
-        mode: MODES.get(c.mode as usize).copied().unwrap_or(n::Mode::Fault),
-        reason: REASONS.get(c.reason as usize).copied().unwrap_or(n::Reason::FilterDiverged),
+        mode: mode_of(c.mode),
+        reason: reason_of(c.reason).unwrap_or(n::Reason::FilterDiverged),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mode_and_reason_has_its_own_wire_code_and_comes_back() {
+        for mode in [n::Mode::Startup, n::Mode::Align, n::Mode::Nav, n::Mode::Outage, n::Mode::Fault] {
+            assert_eq!(mode_of(mode_code(mode)), mode);
+            assert_eq!(m::mode::NAMES[mode_code(mode) as usize].to_lowercase(), format!("{mode:?}").to_lowercase());
+        }
+        let mut codes: Vec<u32> = REASONS.iter().map(|(_, c)| *c).collect();
+        codes.sort();
+        codes.dedup();
+        assert_eq!(codes.len(), REASONS.len(), "a code used twice");
+        for (reason, code) in REASONS {
+            assert_eq!(reason_code(reason), code);
+            assert_eq!(reason_of(code), Some(reason));
+            // the contract's name is the reason's, in SCREAMING_SNAKE_CASE
+            let snake: String = format!("{reason:?}")
+                .chars()
+                .flat_map(|c| if c.is_uppercase() { vec!['_', c] } else { vec![c.to_ascii_uppercase()] })
+                .collect();
+            assert_eq!(m::reason::NAMES[code as usize], snake.trim_start_matches('_'));
+        }
+    }
+
+    #[test]
+    fn an_unknown_mode_code_is_never_read_as_navigating() {
+        assert_eq!(mode_of(99), n::Mode::Fault);
+        assert_eq!(reason_of(99), None);
     }
 }

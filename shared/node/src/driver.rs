@@ -8,8 +8,8 @@ use crate::run::{RunSpec, Sensor};
 use crate::source::{self, Sample, SourceError};
 use core::time::Duration;
 use std::path::{Path, PathBuf};
-use strapnav_bus::{Bus, BusError, Pub, mono_ns, termination_requested, timer_loop};
-use strapnav_msgs::{BaroSample, GpsFix, ImuSample, MagSample, Message, flags};
+use strapnav_bus::{Bus, BusError, Flow, Pub, Sub, event_loop, mono_ns, termination_requested, timer_loop};
+use strapnav_msgs::{BaroSample, GpsFix, ImuSample, MagSample, Message, RunStart, flags};
 
 #[derive(Debug, thiserror::Error)]
 pub enum DriverError {
@@ -40,6 +40,22 @@ fn write_checkpoint(path: &Path, t_ns: i64) {
     if std::fs::write(&tmp, t_ns.to_string()).is_ok() {
         let _ = std::fs::rename(&tmp, path);
     }
+}
+
+/// A live run's start: sleep until the launcher publishes the run's clock (at once for a
+/// restarted driver: the topic keeps it). `None`: terminated first.
+fn wait_for_start(bus: &Bus) -> Result<Option<RunStart>, BusError> {
+    let sub: Sub<RunStart> = bus.subscriber()?;
+    let mut start = None;
+    event_loop(&[sub.listener()], Duration::from_millis(100), None, || {
+        sub.drain(|m| {
+            if !m.is_marker() && !m.is_end() && start.is_none() {
+                start = Some(m);
+            }
+        })?;
+        Ok(if start.is_some() { Flow::Stop } else { Flow::Continue })
+    })?;
+    Ok(start)
 }
 
 /// Run the driver of `sensor` as node `name`.
@@ -153,7 +169,15 @@ fn drive<M: Message>(
         // paced: sample t goes out when the run's clock reaches it; between samples the driver
         // sleeps until the next one is due, or the next heartbeat. A restarted driver skips
         // what fell due while it was down (a live sensor delivers the present, not a backlog).
-        let timing = spec.timing.clone();
+        // The clock starts once every driver is connected (the launcher says when).
+        let Some(start) = wait_for_start(bus)? else {
+            publisher.send(M::marker(last_t, 0, flags::END))?;
+            return Ok(());
+        };
+        let mut timing = spec.timing.clone();
+        timing.epoch_mono_ns = start.epoch_mono_ns;
+        timing.origin_ns = start.t_ns;
+        timing.speed = start.speed;
         let heartbeat_ns = ((timing.heartbeat_s * 1e9) as i64).max(1);
         let stale_after_ns = timing.event_ns(timing.epoch_mono_ns + 500_000_000) - timing.origin_ns;
         let mut pending = next()?;
@@ -161,7 +185,9 @@ fn drive<M: Message>(
         let mut failed = None;
         let mut skipped = 0u64;
         let exit = timer_loop(|| {
-            let now = timing.event_ns(mono_ns());
+            // what precedes the run's origin (the IMU's first sample) goes at once: before
+            // that first sample, whatever the speed, so the strapdown has a position for it
+            let now = timing.event_ns(mono_ns()).max(timing.origin_ns - 1);
             while let Some(m) = pending.filter(|m| m.t_ns() <= now) {
                 if resume_after.is_some() && now - m.t_ns() > stale_after_ns {
                     skipped += 1;

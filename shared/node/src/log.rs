@@ -149,6 +149,8 @@ pub struct ExportSummary {
     pub truncated: bool,
     /// Event time of the last row (s); none when there is no row.
     pub last_t_s: Option<f64>,
+    /// Rows per mode, as `solution.csv` spells them: ALIGN, NAV, OUTAGE, FAULT.
+    pub mode_rows: [u64; 4],
 }
 
 /// `solution.csv` from a log: every recorded solution with the mode the supervisor held at its
@@ -173,10 +175,15 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
     solutions.sort_by_key(|s| s.t_ns);
     modes.sort_by_key(|m| m.t_ns);
     let mut w = CsvWriter::<SolutionRow>::create(csv)?;
+    let mut mode_rows = [0u64; 4];
     for s in &solutions {
         let i = modes.partition_point(|m| m.t_ns <= s.t_ns);
         let mode = if i == 0 { Mode::Startup } else { modes[i - 1].mode };
-        w.write(&strapnav_replay::solution_row(&convert::solution_from_msg(s, mode)))?;
+        let row = strapnav_replay::solution_row(&convert::solution_from_msg(s, mode));
+        if let Some(k) = strapnav_io::Mode::ALL.iter().position(|m| *m == row.mode) {
+            mode_rows[k] += 1;
+        }
+        w.write(&row)?;
     }
     w.finish()?;
     Ok(ExportSummary {
@@ -186,6 +193,7 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
         corrupt: reader.corrupt,
         truncated: reader.truncated,
         last_t_s: solutions.last().map(|s| s.t_ns as f64 / 1e9),
+        mode_rows,
     })
 }
 

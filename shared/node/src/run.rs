@@ -117,7 +117,9 @@ pub struct Timing {
     pub heartbeat_s: f64,
     /// Live: the run's clock. Event time `origin_ns` is due at `epoch_mono_ns` on the host's
     /// monotonic clock, and every later time at `speed` × real time from there, for every
-    /// driver alike (a restarted one rejoins the others' timeline instead of lagging).
+    /// driver alike (a restarted one rejoins the others' timeline instead of lagging). The
+    /// launcher publishes both on `sys/start` once every driver is connected (so no process's
+    /// start-up eats into the data); the run file holds the origin, and 0 for the epoch.
     #[serde(default)]
     pub epoch_mono_ns: i64,
     #[serde(default)]
@@ -151,6 +153,10 @@ pub struct OutSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSpec {
+    /// Process id of the launcher running it (watchers such as `strapnav echo` tell a run
+    /// still going from one that ended); 0: unknown.
+    #[serde(default)]
+    pub launcher_pid: u32,
     pub bus: BusSection,
     pub timing: Timing,
     /// The day of the data (magnetic model).
