@@ -1,6 +1,7 @@
 //! The subcommands: thin wrappers around the library crates.
 
 use crate::progress;
+use crate::say::{say, say_raw};
 use anyhow::{Context, Result};
 use std::path::Path;
 use strapnav_eval::{EvalInput, evaluate};
@@ -17,7 +18,7 @@ pub fn sim(scenario: &str, seed: u64, out: &Path) -> Result<()> {
     })
     .with_context(|| format!("simulating scenario {scenario:?} into {}", out.display()))?;
     bar.finish_and_clear();
-    println!(
+    say!(
         "{}: scenario {:?}, seed {seed}: {} IMU, {} GPS ({} fixes), {} baro, {} mag rows, {} check points in {:.1} s",
         out.display(),
         s.scenario.name,
@@ -29,7 +30,7 @@ pub fn sim(scenario: &str, seed: u64, out: &Path) -> Result<()> {
         summary.checkpoints,
         started.elapsed().as_secs_f64()
     );
-    println!(
+    say!(
         "drive: {:.0} m, height {:+.1} .. {:+.1} m (end {:+.2} m), largest yaw rate {:.1} °/s",
         summary.distance_m,
         summary.min_height_m,
@@ -45,14 +46,14 @@ pub fn eval(dataset: &Path, solution: &Path, json: Option<&Path>, plots: Option<
     let input = EvalInput::load(dataset, solution)
         .with_context(|| format!("evaluating {} against {}", solution.display(), dataset.display()))?;
     let (report, series) = evaluate(&input)?;
-    print!("{}", report.table());
+    say_raw!("{}", report.table());
     if let Some(path) = json {
         std::fs::write(path, report.to_json()).with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(dir) = plots {
         let files = strapnav_eval::plots::write_plots(&input, &series, dir)?;
         for f in files {
-            println!("plot: {}", f.display());
+            say!("plot: {}", f.display());
         }
     }
     Ok(())
@@ -106,7 +107,7 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
     let s = &summary.stats;
-    println!(
+    say!(
         "{}: {} rows from {} IMU samples ({:?} filter) in {:.2} s ({:.0} IMU samples/s)",
         out.join("solution.csv").display(),
         summary.rows,
@@ -119,18 +120,18 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
         eprintln!("strapnav: warning: {w}");
     }
     for b in summary.bad_rows.iter().filter(|b| b.bad > 0) {
-        println!("{}: {} bad rows skipped", b.file, b.bad);
+        say!("{}: {} bad rows skipped", b.file, b.bad);
     }
     let refused: u64 = s.refused.iter().sum();
     if refused > 0 {
-        println!(
+        say!(
             "inputs refused (imu, gps, baro, mag): {:?}; first: {}",
             s.refused,
             s.refusals.first().map(|e| e.to_string()).unwrap_or_default()
         );
     }
     let e = &s.ekf;
-    println!(
+    say!(
         "filter: GPS fused {} rejected {} (re-anchored {}), baro {} / {}, mag {} / {}, NHC {} / {}, ZUPT {} / {}",
         e.gps_fused,
         e.gps_rejected,
@@ -145,7 +146,7 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
         e.zupt_rejected
     );
     for c in &s.mode_changes {
-        println!("mode {:>9.2} s {:?}: {}", strapnav_nav::time::ns_to_s(c.t_ns), c.mode, c.reason.describe());
+        say!("mode {:>9.2} s {:?}: {}", strapnav_nav::time::ns_to_s(c.t_ns), c.mode, c.reason.describe());
     }
     Ok(())
 }
@@ -193,7 +194,7 @@ pub fn run(o: crate::run::RunOptions) -> Result<Option<i32>> {
     }
     let started = std::time::Instant::now();
     let outcome = crate::run::run(&o)?;
-    println!("{}", summary_line(&outcome, started.elapsed().as_secs_f64()));
+    say!("{}", summary_line(&outcome, started.elapsed().as_secs_f64()));
     if let Some(signal) = outcome.interrupted {
         return Ok(Some(signal));
     }
@@ -201,9 +202,24 @@ pub fn run(o: crate::run::RunOptions) -> Result<Option<i32>> {
         && let Ok(input) = EvalInput::load(&reference, &outcome.solution)
     {
         match evaluate(&input) {
-            Ok((report, _)) => print!("{}", report.table()),
-            Err(e) => println!("no accuracy table: {e}"),
+            Ok((report, _)) => say_raw!("{}", report.table()),
+            Err(e) => say!("no accuracy table: {e}"),
         }
     }
     Ok(None)
+}
+
+/// `strapnav topics`; the signal that interrupted it, if one did.
+pub fn topics(run: &Path, window_s: f64) -> Result<Option<i32>> {
+    if !(window_s > 0.0 && window_s <= 3600.0) {
+        anyhow::bail!("--window {window_s}: give a number of seconds in (0, 3600]");
+    }
+    let window = std::time::Duration::from_secs_f64(window_s);
+    match crate::watch::topics::measure(run, window)? {
+        Some(rows) => {
+            say_raw!("{}", crate::watch::topics::table(&rows, window));
+            Ok(None)
+        }
+        None => Ok(Some(strapnav_bus::termination_signal().unwrap_or(libc::SIGTERM))),
+    }
 }

@@ -2,12 +2,13 @@
 
 mod build;
 mod commands;
-mod echo;
 mod monitor;
 mod procs;
 mod profile;
 mod progress;
 mod run;
+mod say;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
@@ -77,16 +78,29 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
-    /// Print a live topic of a running run.
+    /// Print a topic of a running run, one message a line with units (like `ros2 topic echo`).
     Echo {
-        /// imu, gps, baro, mag, ins, ekf, solution, mode or health.
+        /// imu, gps, baro, mag, ins, ekf, solution, mode, health, status or start (or the
+        /// full name, e.g. strapnav/nav/solution).
         topic: String,
-        /// The run's run.toml (written in its output directory).
+        /// The run's run.toml (written in its output directory when it starts).
         #[arg(long)]
         run: PathBuf,
+        /// CSV: a header naming each column with its unit, then one row a message.
+        #[arg(long)]
+        csv: bool,
         /// Stop after this many messages.
         #[arg(long)]
         count: Option<u64>,
+    },
+    /// List a running run's topics: type, publishers, subscribers, measured rate.
+    Topics {
+        /// The run's run.toml (written in its output directory when it starts).
+        #[arg(long)]
+        run: PathBuf,
+        /// Measure the rates over this many seconds of wall time.
+        #[arg(long, default_value_t = 2.0)]
+        window: f64,
     },
     /// Compare a solution with a dataset's truth (or its GPS) and print the paper's table.
     Eval {
@@ -123,13 +137,23 @@ fn main() -> ExitCode {
         Command::Run { profile, dataset, out, fast, speed, sets } => {
             let build_services = cli.build_services;
             match commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets, build_services }) {
-                // the shell's convention: 128 + the signal's number (130 SIGINT, 143 SIGTERM)
-                Ok(Some(signal)) => return ExitCode::from(128 + signal.clamp(1, 127) as u8),
+                Ok(Some(signal)) => return signal_exit(signal),
                 Ok(None) => Ok(()),
                 Err(e) => Err(e),
             }
         }
-        Command::Echo { topic, run, count } => echo::echo(&topic, &run, count),
+        Command::Echo { topic, run, csv, count } => {
+            match watch::echo::echo(&watch::echo::EchoOptions { topic: &topic, run: &run, csv, count }) {
+                Ok(watch::echo::Ended::Interrupted(signal)) => return signal_exit(signal),
+                Ok(watch::echo::Ended::Done) => Ok(()),
+                Err(e) => Err(e),
+            }
+        }
+        Command::Topics { run, window } => match commands::topics(&run, window) {
+            Ok(Some(signal)) => return signal_exit(signal),
+            Ok(None) => Ok(()),
+            Err(e) => Err(e),
+        },
         Command::Eval { dataset, solution, json, plots } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
         }
@@ -141,4 +165,9 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The shell's convention after a signal: 128 + its number (130 SIGINT, 143 SIGTERM).
+fn signal_exit(signal: i32) -> ExitCode {
+    ExitCode::from(128 + signal.clamp(1, 127) as u8)
 }

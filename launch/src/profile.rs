@@ -4,6 +4,9 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use strapnav_nav::NavConfig;
+use strapnav_nav::config::keys;
+use strapnav_nav::config::{Origin, Override};
 use strapnav_node::run::Faults;
 use strapnav_node::{Sensor, SourceSpec};
 
@@ -93,37 +96,55 @@ pub struct Profile {
 pub enum ProfileError {
     #[error("{path}: cannot read: {source}")]
     Read { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {message}")]
-    Invalid { path: PathBuf, message: String },
-    #[error("--set {0:?}: expected KEY=VALUE")]
-    NotAnAssignment(String),
+    /// The message says where: `file:line: key …` or `--set key=value …`.
+    #[error("{0}")]
+    Invalid(String),
+    #[error(transparent)]
+    Nav(#[from] strapnav_nav::ConfigError),
 }
 
 impl Profile {
-    /// Read `path`, apply the `--set` overrides (dotted keys into the profile; `nav.…` keys go
-    /// to the navigation configuration; `sources.S.kind` set to another kind replaces the
-    /// source's table), and check it.
-    pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<String>), ProfileError> {
-        let invalid = |message: String| ProfileError::Invalid { path: path.into(), message };
+    /// Read `path`, apply the `--set` overrides (dotted keys into the profile; navigation keys,
+    /// with or without a `nav.` in front, go to the navigation configuration; `sources.S.kind`
+    /// set to another kind replaces the source's table), and check it. Returns the profile and
+    /// the navigation overrides: its `[nav]` table's, then the command line's, each with
+    /// where it came from. Every error names the key and where it was given (file and line,
+    /// or the `--set`), with the nearest known key for an unknown one.
+    pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<Override>), ProfileError> {
+        let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Read { path: path.into(), source })?;
-        let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+        let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e.span().map(|r| keys::line_of(&text, r.start)).unwrap_or(0);
+            ProfileError::Invalid(format!("{file}:{line}: {}", e.message()))
+        })?;
+        let lines = keys::key_lines(&text);
+        let in_file = |key: &str| Origin::File { path: file.clone(), line: keys::line_in(&lines, key) };
+        // the file alone first, so its own mistakes are reported at their lines
+        keys::locate::<Profile>(toml::Value::Table(root.clone()))
+            .map_err(|e| ProfileError::Invalid(format!("{}: {}", in_file(&e.key).about_key(&e.key), e.message)))?;
         let mut nav_sets = Vec::new();
+        let mut profile_sets: Vec<Override> = Vec::new();
         for a in sets {
-            let (key, value) = a.split_once('=').ok_or_else(|| ProfileError::NotAnAssignment(a.clone()))?;
-            let (key, value) = (key.trim(), value.trim());
-            if let Some(k) = key.strip_prefix("nav.") {
-                nav_sets.push(format!("{k}={value}"));
+            let o = Override::parse(a)?;
+            let first = o.key.split('.').next().unwrap_or("");
+            if let Some(k) = o.key.strip_prefix("nav.") {
+                nav_sets.push(Override { key: k.to_string(), ..o });
                 continue;
             }
-            let v = parse_literal(value).map_err(|m| invalid(format!("--set {key}={value}: {m}")))?;
-            let parts: Vec<&str> = key.split('.').collect();
+            if !PROFILE_SECTIONS.contains(&first) && NavConfig::is_section(first) {
+                nav_sets.push(o);
+                continue;
+            }
+            let at = o.origin.about(&o.key, &o.value);
+            let v = parse_literal(&o.value).map_err(|m| ProfileError::Invalid(format!("{at}: {m}")))?;
+            let parts: Vec<&str> = o.key.split('.').collect();
             let mut node = &mut root;
             for p in &parts[..parts.len() - 1] {
                 node = node
                     .entry(p.to_string())
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))
                     .as_table_mut()
-                    .ok_or_else(|| invalid(format!("--set {key}: {p} is not a table")))?;
+                    .ok_or_else(|| ProfileError::Invalid(format!("{at}: {p} is not a table")))?;
             }
             let leaf = parts[parts.len() - 1];
             // a source of another kind starts afresh: `sources.gps.kind=dataset` drops the
@@ -132,12 +153,24 @@ impl Profile {
                 node.clear();
             }
             node.insert(leaf.to_string(), v);
+            profile_sets.push(o);
         }
-        let profile: Profile =
-            toml::Value::Table(root).try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
-        profile.check().map_err(invalid)?;
+        let profile: Profile = keys::locate(toml::Value::Table(root)).map_err(|e| {
+            // a --set that wrote the key (or a table holding it, or a key inside it) is to blame
+            let set = profile_sets.iter().rev().find(|o| {
+                o.key == e.key || e.key.starts_with(&format!("{}.", o.key)) || o.key.starts_with(&format!("{}.", e.key))
+            });
+            match set {
+                Some(o) => ProfileError::Invalid(format!("{}: {}", o.origin.about(&o.key, &o.value), e.message)),
+                None => ProfileError::Invalid(format!("{}: {}", in_file(&e.key).about_key(&e.key), e.message)),
+            }
+        })?;
+        profile.check().map_err(|m| ProfileError::Invalid(format!("{file}: {m}")))?;
         // the profile's [nav] table first, then the command line's
-        let mut all: Vec<String> = flatten("", &profile.nav);
+        let mut all: Vec<Override> = keys::flatten(&profile.nav)
+            .into_iter()
+            .map(|(k, v)| Override { origin: in_file(&format!("nav.{k}")), key: k, value: v.to_string() })
+            .collect();
         all.extend(nav_sets);
         Ok((profile, all))
     }
@@ -176,18 +209,9 @@ impl Profile {
     }
 }
 
-/// `a.b = v` assignments of a (nested) table.
-fn flatten(prefix: &str, t: &toml::Table) -> Vec<String> {
-    let mut out = Vec::new();
-    for (k, v) in t {
-        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-        match v {
-            toml::Value::Table(inner) => out.extend(flatten(&key, inner)),
-            other => out.push(format!("{key}={other}")),
-        }
-    }
-    out
-}
+/// The top-level tables of a profile: a `--set` key starting with one of these is the
+/// profile's, any other the navigation configuration's.
+const PROFILE_SECTIONS: [&str; 5] = ["run", "sources", "faults", "nav", "process"];
 
 fn parse_literal(value: &str) -> Result<toml::Value, String> {
     let doc = format!("v = {value}");
@@ -226,9 +250,48 @@ mod tests {
     }
 
     #[test]
-    fn an_unknown_key_is_named_with_the_file() {
+    fn an_unknown_key_is_named_with_the_nearest_known_one() {
         let e = Profile::load(&shipped("paper.toml"), &["run.colour=1".to_string()]).unwrap_err().to_string();
-        assert!(e.contains("paper.toml") && e.contains("colour"), "{e}");
+        assert!(e.starts_with("--set run.colour=1: unknown key run.colour"), "{e}");
+        let e = Profile::load(&shipped("paper.toml"), &["run.nmae=x".to_string()]).unwrap_err().to_string();
+        assert!(e.starts_with("--set run.nmae=x: unknown key run.nmae; did you mean run.name?"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_value_names_the_key_and_its_type_wherever_it_was_given() {
+        let e = Profile::load(&shipped("paper.toml"), &["sources.imu.seed=abc".to_string()]).unwrap_err().to_string();
+        assert_eq!(e, "--set sources.imu.seed=abc: expected an unsigned integer (0, 1, 2, …), got the string \"abc\"");
+        let e = Profile::load(&shipped("paper.toml"), &["sources.imu.kind=simm".to_string()]).unwrap_err().to_string();
+        assert!(e.starts_with("--set sources.imu.kind=simm: unknown value simm; did you mean sim?"), "{e}");
+        // navigation keys need no `nav.` in front
+        let (_, nav) = Profile::load(&shipped("paper.toml"), &["ekf.correction_delay_s=0.1".to_string()]).unwrap();
+        assert_eq!(nav.last().map(|o| (o.key.as_str(), o.value.as_str())), Some(("ekf.correction_delay_s", "0.1")));
+        // in the file: its line
+        let dir = std::env::temp_dir().join(format!("strapnav-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("bad.toml");
+        let text = std::fs::read_to_string(shipped("paper.toml")).unwrap().replacen("seed = 1", "seed = \"one\"", 1);
+        std::fs::write(&bad, &text).unwrap();
+        let line = text.lines().position(|l| l.contains("\"one\"")).unwrap() + 1;
+        let e = Profile::load(&bad, &[]).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}:{line}: sources.imu.seed: expected an unsigned integer", bad.display())),
+            "{e}"
+        );
+        let text =
+            text.replace("seed = \"one\"", "seed = 1").replacen("[nav]", "[nav]\nekf.correction_delay_s = \"abc\"", 1);
+        std::fs::write(&bad, &text).unwrap();
+        let line = text.lines().position(|l| l.contains("\"abc\"")).unwrap() + 1;
+        let (_, nav) = Profile::load(&bad, &[]).unwrap();
+        let e = NavConfig::default().with(&nav).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!(
+                "{}:{line}: ekf.correction_delay_s = \"abc\": expected a number in s",
+                bad.display()
+            )),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

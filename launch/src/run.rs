@@ -158,14 +158,13 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     check_sources(&profile.sources)?;
+    // every error names its key and where it was given (the profile's line, or the --set)
+    let nav = strapnav_nav::NavConfig::default().with(&nav_sets)?;
     let bins = binary_dir()?;
     if o.build_services {
         let needed: Vec<String> = profile.processes.iter().map(|p| p.binary.clone()).collect();
         crate::build::build_services(&bins, &needed)?;
     }
-    let nav = strapnav_nav::NavConfig::default()
-        .with_overrides(&nav_sets)
-        .with_context(|| format!("{}: [nav]", o.profile.display()))?;
     let out = o.out.clone().or(profile.run.out.clone()).unwrap_or_else(|| PathBuf::from("out").join(&profile.run.name));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
     for e in std::fs::read_dir(&out)?.flatten() {

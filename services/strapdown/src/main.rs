@@ -9,9 +9,9 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::pipeline::{is_published, solution_for};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_node::convert;
-use strapnav_node::inbox::{feed, sensor_subscriber, warn_lost};
+use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{Merger, Sensor};
+use strapnav_node::{LiveOrder, Merger, Sensor};
 
 #[derive(Debug, Clone, Copy)]
 enum Ev {
@@ -20,6 +20,10 @@ enum Ev {
     Baro(m::BaroSample),
     Mag(m::MagSample),
 }
+
+/// Live, before the first position: how long an input waits (wall time) for the other
+/// streams to reach its time. Nothing is published then, so waiting costs no latency.
+const STARTUP_BUDGET_NS: u64 = 2_000_000_000;
 
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
@@ -114,6 +118,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     Some(_) => merger.pop(),
                     None => None,
                 }
+            } else if !strapdown.has_position() {
+                // before a first position nothing can be published: take the inputs in event
+                // time order (a late stream waited for up to STARTUP_BUDGET), so the first IMU
+                // samples meet the first fix whatever order the drivers' processes ran in
+                merger.pop_live(LiveOrder::Ordered, clock_ns(), STARTUP_BUDGET_NS)
             } else {
                 merger.pop_forced()
             };

@@ -33,11 +33,13 @@ use strapnav_msgs::{Ack, Message, flags, topics};
 
 mod files;
 mod node;
+mod observe;
 mod ports;
 mod waiting;
 
 pub use files::{remove_run_files, run_files};
 pub use node::{Bus, NodeInfo, WINDOW};
+pub use observe::{Observed, TopicInfo};
 pub use ports::{Pub, Sub};
 pub use waiting::{
     Exit, Flow, event_loop, mono_ns, termination_requested, termination_signal, timer_loop, watch_termination,

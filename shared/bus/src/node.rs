@@ -65,7 +65,7 @@ const ACK_BUFFER: usize = 1024;
 /// A subscriber silent this long with messages outstanding is taken as gone.
 pub(crate) const ACK_STALE: core::time::Duration = core::time::Duration::from_secs(3);
 /// Sequence numbers: a publisher instance in the high bits, a counter in the low 40.
-pub(crate) const COUNTER_BITS: u32 = 40;
+pub(crate) const COUNTER_BITS: u32 = strapnav_msgs::SEQ_COUNTER_BITS;
 
 pub(crate) fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))

@@ -91,6 +91,27 @@ pub mod reason {
     ];
 }
 
+/// The strapdown's phase on the wire ([`InsState::phase`], [`NavSolution::phase`]).
+pub mod phase {
+    /// Waiting for a stationary vehicle (and a GPS position) to start aligning.
+    pub const WAITING: u32 = 0;
+    /// Averaging for the coarse alignment.
+    pub const COARSE: u32 = 1;
+    /// Aligned coarsely, mechanizing; the filter refines.
+    pub const FINE: u32 = 2;
+    pub const NAVIGATING: u32 = 3;
+    pub const NAMES: [&str; 4] = ["WAITING", "COARSE", "FINE", "NAVIGATING"];
+}
+
+/// Bits of `seq` that count a publisher's messages (from 1); the bits above identify the
+/// publisher instance (a restarted process numbers afresh under another instance).
+pub const SEQ_COUNTER_BITS: u32 = 40;
+
+/// A message's own number within its publisher's stream.
+pub fn seq_counter(seq: u64) -> u64 {
+    seq & ((1 << SEQ_COUNTER_BITS) - 1)
+}
+
 /// The GPS stream's state on the wire ([`RunStatus::gps`]).
 pub mod gps_state {
     /// The run has no GPS stream.
@@ -236,7 +257,7 @@ pub struct InsState {
     pub t_ns: i64,
     pub seq: u64,
     pub flags: u32,
-    /// 0 waiting, 1 coarse alignment, 2 fine alignment, 3 navigating.
+    /// [`phase`] code: 0 waiting, 1 coarse alignment, 2 fine alignment, 3 navigating.
     pub phase: u32,
     pub align_epoch: u32,
     /// 1 when judged stationary.

@@ -17,9 +17,10 @@ pub enum RunError {
     Parse { path: PathBuf, message: String },
 }
 
-/// A sensor stream of the run.
+/// A sensor stream of the run. Read from its name as a string, so a configuration error
+/// inside `[sources.imu]` can name the table it is in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "lowercase", try_from = "String")]
 pub enum Sensor {
     Imu,
     Gps,
@@ -44,6 +45,13 @@ impl Sensor {
             Sensor::Baro => strapnav_msgs::topics::BARO,
             Sensor::Mag => strapnav_msgs::topics::MAG,
         }
+    }
+}
+
+impl TryFrom<String> for Sensor {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
     }
 }
 

@@ -3,29 +3,54 @@
 //! `--set key.path=value`, unknown keys refused.
 
 mod filter;
+pub mod keys;
 mod sensors;
 mod validate;
 mod vehicle;
 
 pub use filter::{EkfConfig, OutputConfig, PaperConfig, SupervisorConfig};
+pub use keys::Origin;
 pub use sensors::{BaroConfig, GpsConfig, ImuConfig, MagConfig};
 pub use vehicle::{AlignConfig, NhcConfig, ZuptConfig};
 
 use serde::{Deserialize, Serialize};
 
-/// Why a configuration cannot be used.
+/// Why a configuration cannot be used. Every message names where (the command line's
+/// `--set`, or a file and line) and the key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
+    /// A file that does not parse, or a value in it that does not fit.
     #[error("{origin}: {message}")]
     Parse { origin: String, message: String },
     #[error("--set {assignment:?}: expected KEY=VALUE")]
     NotAnAssignment { assignment: String },
-    #[error("--set {key}: no such configuration key")]
-    UnknownKey { key: String },
-    #[error("--set {key}={value}: {message}")]
-    BadValue { key: String, value: String, message: String },
+    /// `at` says where (`--set key` or `file:line: key`).
+    #[error("{at}: unknown key{}", keys::did_you_mean(suggestion.as_deref()))]
+    UnknownKey { at: String, key: String, suggestion: Option<String> },
+    /// `at` says where and what (`--set key=value` or `file:line: key = value`).
+    #[error("{at}: {message}")]
+    BadValue { at: String, key: String, message: String },
     #[error("configuration: {0}")]
     Invalid(String),
+}
+
+/// One override of a key: `key=value` (a TOML literal; a bare word is a string), and where it
+/// was given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub key: String,
+    pub value: String,
+    pub origin: Origin,
+}
+
+impl Override {
+    /// `KEY=VALUE` as given on the command line.
+    pub fn parse(assignment: &str) -> Result<Self, ConfigError> {
+        let (key, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| ConfigError::NotAnAssignment { assignment: assignment.to_string() })?;
+        Ok(Self { key: key.trim().to_string(), value: value.trim().to_string(), origin: Origin::CommandLine })
+    }
 }
 
 /// Which filter runs.
@@ -45,8 +70,8 @@ impl std::str::FromStr for FilterKind {
             "paper" => Ok(FilterKind::Paper),
             "eskf" => Ok(FilterKind::Eskf),
             _ => Err(ConfigError::BadValue {
+                at: format!("--filter {s}"),
                 key: "filter".into(),
-                value: s.into(),
                 message: "expected paper or eskf".into(),
             }),
         }
@@ -91,10 +116,18 @@ impl Default for NavConfig {
 }
 
 impl NavConfig {
-    /// Parse TOML (`origin` names it in messages) and validate.
+    /// Parse TOML (`origin` names it in messages: a file's path) and validate. An error names
+    /// the line and the key.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let c: NavConfig =
-            toml::from_str(text).map_err(|e| ConfigError::Parse { origin: origin.into(), message: e.to_string() })?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e.span().map(|r| keys::line_of(text, r.start)).unwrap_or(0);
+            ConfigError::Parse { origin: format!("{origin}:{line}"), message: e.message().to_string() }
+        })?;
+        let lines = keys::key_lines(text);
+        let c: NavConfig = keys::locate(toml::Value::Table(table)).map_err(|e| ConfigError::Parse {
+            origin: format!("{origin}:{}: {}", keys::line_in(&lines, &e.key), e.key),
+            message: e.message,
+        })?;
         c.validate()?;
         Ok(c)
     }
@@ -104,41 +137,88 @@ impl NavConfig {
         toml::to_string(self).unwrap_or_default()
     }
 
-    /// Apply `key.path=value` overrides: the key must exist, the value is a TOML literal (a bare
-    /// word is taken as a string), and the result must validate.
+    /// Every key with its default value (dotted paths, as `--set` takes them).
+    pub fn keys() -> std::collections::BTreeMap<String, toml::Value> {
+        let mut all = match toml::Value::try_from(NavConfig::default()) {
+            Ok(toml::Value::Table(t)) => keys::flatten(&t),
+            _ => Default::default(),
+        };
+        for (k, shape) in OPTIONAL_KEYS {
+            all.insert(k.to_string(), shape.clone());
+        }
+        all
+    }
+
+    /// Whether `key`'s first part names a section (or top-level key) of this configuration:
+    /// how `strapnav run --set` tells a navigation key from a launch profile's.
+    pub fn is_section(first: &str) -> bool {
+        Self::keys().keys().any(|k| k.split('.').next() == Some(first))
+    }
+
+    /// Apply `key.path=value` overrides from the command line (see [`Self::with`]).
     pub fn with_overrides<S: AsRef<str>>(&self, sets: &[S]) -> Result<Self, ConfigError> {
+        let parsed = sets.iter().map(|a| Override::parse(a.as_ref())).collect::<Result<Vec<_>, _>>()?;
+        self.with(&parsed)
+    }
+
+    /// Apply overrides in order: the key must exist (else the nearest known one is
+    /// suggested), the value must have the default's shape (a number, an array of three, …),
+    /// and the result must validate. Every error names where the override came from.
+    pub fn with(&self, overrides: &[Override]) -> Result<Self, ConfigError> {
         let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::Invalid(e.to_string()))?;
-        for a in sets {
-            let a = a.as_ref();
-            let (key, value) =
-                a.split_once('=').ok_or_else(|| ConfigError::NotAnAssignment { assignment: a.to_string() })?;
-            let (key, value) = (key.trim(), value.trim());
+        let known = Self::keys();
+        for o in overrides {
+            let (key, value) = (o.key.as_str(), o.value.as_str());
+            let Some(default) = known.get(key) else {
+                return Err(ConfigError::UnknownKey {
+                    at: o.origin.about_key(key),
+                    key: key.to_string(),
+                    suggestion: keys::nearest(key, known.keys().map(String::as_str)).map(str::to_string),
+                });
+            };
+            let bad =
+                |message: String| ConfigError::BadValue { at: o.origin.about(key, value), key: key.into(), message };
+            let v = parse_literal(value).map_err(bad)?;
+            if !keys::fits(&v, default) {
+                let optional = OPTIONAL_KEYS.iter().any(|(k, _)| *k == key);
+                let message = if optional {
+                    let unit = keys::unit_of(key).map(|u| format!(" in {u}")).unwrap_or_default();
+                    format!(
+                        "expected {}{unit} (default: none), got {}",
+                        keys::shape_of(default),
+                        keys::describe_value(&v)
+                    )
+                } else {
+                    keys::expected(key, default, &v)
+                };
+                return Err(bad(message));
+            }
             let mut node = &mut root;
-            let parts: Vec<&str> = key.split('.').collect();
-            for (i, part) in parts.iter().enumerate() {
-                let table = node.as_table_mut().ok_or_else(|| ConfigError::UnknownKey { key: key.to_string() })?;
-                let is_optional_leaf = i + 1 == parts.len() && OPTIONAL_KEYS.contains(&key);
-                if !table.contains_key(*part) && !is_optional_leaf {
-                    return Err(ConfigError::UnknownKey { key: key.to_string() });
-                }
+            for part in key.split('.') {
+                let table = node.as_table_mut().ok_or_else(|| bad("not a table".into()))?;
                 node = table.entry(part.to_string()).or_insert(toml::Value::Boolean(false));
             }
-            *node = parse_literal(value).map_err(|message| ConfigError::BadValue {
-                key: key.into(),
-                value: value.into(),
-                message,
-            })?;
+            *node = v;
         }
-        let text = toml::to_string(&root).map_err(|e| ConfigError::Invalid(e.to_string()))?;
-        let c: NavConfig =
-            toml::from_str(&text).map_err(|e| ConfigError::Invalid(format!("after --set: {}", e.message())))?;
+        let c: NavConfig = keys::locate(root).map_err(|e| {
+            // the last override of that key (or of a key inside it) is the one that failed
+            match overrides.iter().rev().find(|o| o.key == e.key || o.key.starts_with(&format!("{}.", e.key))) {
+                Some(o) => ConfigError::BadValue {
+                    at: o.origin.about(&o.key, &o.value),
+                    key: o.key.clone(),
+                    message: e.message,
+                },
+                None => ConfigError::Invalid(format!("{}: {}", e.key, e.message)),
+            }
+        })?;
         c.validate()?;
         Ok(c)
     }
 }
 
-/// Keys whose absence in the serialised form means `None` (so `--set` may create them).
-const OPTIONAL_KEYS: &[&str] = &["mag.declination_deg"];
+/// Keys whose absence in the serialised form means `None` (so `--set` may create them), with
+/// the shape of their value.
+const OPTIONAL_KEYS: [(&str, toml::Value); 1] = [("mag.declination_deg", toml::Value::Float(0.0))];
 
 fn parse_literal(value: &str) -> Result<toml::Value, String> {
     let doc = format!("v = {value}");
@@ -148,7 +228,7 @@ fn parse_literal(value: &str) -> Result<toml::Value, String> {
         Err(_) if !value.is_empty() && value.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') => {
             Ok(toml::Value::String(value.to_string()))
         }
-        Err(e) => Err(e.message().to_string()),
+        Err(e) => Err(format!("not a TOML value: {}", e.message())),
     }
 }
 
@@ -180,9 +260,85 @@ mod tests {
         assert_eq!(d.mag.declination_deg, Some(4.5));
         assert!(matches!(c.with_overrides(&["paper.c3=1"]), Err(ConfigError::UnknownKey { .. })));
         assert!(matches!(c.with_overrides(&["paper.c1"]), Err(ConfigError::NotAnAssignment { .. })));
-        let e = c.with_overrides(&["paper.c1=fast"]).unwrap_err().to_string();
-        assert!(e.contains("after --set"), "{e}");
         let e = c.with_overrides(&["ekf.correction_delay_s=0"]).unwrap_err().to_string();
         assert!(e.contains("correction_delay_s"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_override_names_the_key_its_type_unit_and_default() {
+        let c = NavConfig::default();
+        let e = c.with_overrides(&["ekf.correction_delay_s=abc"]).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "--set ekf.correction_delay_s=abc: expected a number in s (default 0.05), got the string \"abc\""
+        );
+        let e = c.with_overrides(&["gps.lever_arm_m=1"]).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "--set gps.lever_arm_m=1: expected an array of 3 numbers in m (default [0.0, 0.0, 0.0]), got the integer 1"
+        );
+        let e = c.with_overrides(&["ekf.corection_delay_s=1"]).unwrap_err().to_string();
+        assert_eq!(e, "--set ekf.corection_delay_s: unknown key; did you mean ekf.correction_delay_s?");
+        let e = c.with_overrides(&["filter=papr"]).unwrap_err().to_string();
+        assert!(e.starts_with("--set filter=papr: unknown value papr; did you mean paper?"), "{e}");
+        let e = c.with_overrides(&["mag.declination_deg=east"]).unwrap_err().to_string();
+        assert!(e.contains("expected a number in ° (default: none)"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_key_in_a_file_names_its_line() {
+        let text = "[ekf]\npredict_interval_s = 0.1\ncorrection_delay_s = \"abc\"\n[gps]\nlever_arm = 1\n";
+        let e = NavConfig::from_toml(text, "nav.toml").unwrap_err().to_string();
+        assert!(e.starts_with("nav.toml:3: ekf.correction_delay_s: expected a number"), "{e}");
+        let e = NavConfig::from_toml("[gps]\nlever_arm = 1\n", "nav.toml").unwrap_err().to_string();
+        assert!(
+            e.starts_with("nav.toml:2: gps.lever_arm: unknown key gps.lever_arm; did you mean gps.lever_arm_m?"),
+            "{e}"
+        );
+        let e = NavConfig::from_toml("[gps\n", "nav.toml").unwrap_err().to_string();
+        assert!(e.starts_with("nav.toml:1: "), "{e}");
+    }
+
+    #[test]
+    fn every_number_has_a_unit_in_its_name_or_is_known_to_have_none() {
+        // counts, ratios and gains without a unit; everything else says its unit in its name
+        const UNITLESS: [&str; 24] = [
+            "accel_scale_factor",
+            "gyro_scale_factor",
+            "gyro_scale_sigma",
+            "correlated_fraction",
+            "soft_iron",
+            "soft_iron_sigma",
+            "c1",
+            "c2",
+            "k1e",
+            "k1n",
+            "k2e",
+            "k2n",
+            "k_att",
+            "k_dkf",
+            "k_ekf",
+            "k_nkf",
+            "kg",
+            "ki",
+            "kp",
+            "outage_gain_manoeuvre",
+            "outage_gain_stationary",
+            "outage_gain_straight",
+            "gyro_damping",
+            "decimation",
+        ];
+        let counts = ["rejections_for_outage", "reset_after_rejections"];
+        for (key, v) in NavConfig::keys() {
+            let numeric = match &v {
+                toml::Value::Float(_) | toml::Value::Integer(_) => true,
+                toml::Value::Array(a) => a.iter().all(|x| x.is_float() || x.is_integer() || x.is_array()),
+                _ => false,
+            };
+            let leaf = key.rsplit('.').next().unwrap_or(&key);
+            if numeric && !UNITLESS.contains(&leaf) && !counts.contains(&leaf) {
+                assert!(keys::unit_of(&key).is_some(), "{key}: no unit in its name");
+            }
+        }
     }
 }
