@@ -81,7 +81,8 @@ fn sim_then_eval_of_the_truth_reports_zero_error_json_and_plots() {
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("height error wrt start of navigation"), "{table}");
     let report = std::fs::read_to_string(&json).unwrap();
-    assert!(report.contains("\"horizontal_rms_m\": 0.0"), "{report}");
+    let report: serde_json::Value = serde_json::from_str(&report).unwrap();
+    assert_eq!(report["figures"]["horizontal_rms_m"]["value"], 0.0, "the truth against itself: {report:#}");
     for p in ["route.svg", "attitude.svg", "height.svg", "errors.svg"] {
         let svg = std::fs::read_to_string(plots.join(p)).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{p}");

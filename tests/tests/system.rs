@@ -57,9 +57,9 @@ fn paper_scenario_end_to_end_reaches_the_core_accuracy() {
     let drift = r.drift_rms_outage_m.expect("the scenario has outages"); // ok: test
     assert!(drift.n < 1.0 && drift.e < 1.0, "drift in outages {drift:?}");
     let att = r.attitude_rms_deg.expect("truth has attitude"); // ok: test
-    assert!(att[0] < 0.15 && att[1] < 0.15 && att[2] < 0.5, "attitude {att:?}");
+    assert!(att.roll < 0.15 && att.pitch < 0.15 && att.yaw < 0.5, "attitude {att:?}");
     assert!(r.height_rel_rms_m < 0.4, "height {}", r.height_rel_rms_m);
-    assert_eq!(r.mode_rows[3], 0, "FAULT rows");
+    assert_eq!(r.mode_rows.fault, 0, "FAULT rows");
 }
 
 /// Two busy threads for as long as the guard lives: both cores loaded by other work.

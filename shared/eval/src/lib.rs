@@ -18,7 +18,10 @@ mod reference;
 mod report;
 
 pub use metrics::{EvalInput, Series, evaluate, outage_windows};
-pub use report::{Axes, CheckpointError, Consistency, OutageReport, PAPER, Report, TARGETS, Targets};
+pub use report::{
+    Attitude, Axes, AxisFigure, Bound, CheckpointError, Consistency, Figure, ModeCounts, OutageReport, PAPER, Paper,
+    Report, TARGETS, Targets, Verdict,
+};
 
 use std::path::PathBuf;
 

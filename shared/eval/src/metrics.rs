@@ -2,7 +2,7 @@
 
 use crate::EvalError;
 use crate::reference::Reference;
-use crate::report::{Axes, CheckpointError, Consistency, OutageReport, Report};
+use crate::report::{Attitude, Axes, CheckpointError, Consistency, OutageReport, Report};
 use std::path::Path;
 use strapnav_earth::Geodetic;
 use strapnav_earth::geodesy::{ned_difference, wrap_pi};
@@ -38,17 +38,37 @@ impl EvalInput {
     }
 }
 
-/// Per-row series (navigation period), for plots.
+/// Per-row series (navigation period: every evaluated row, at the solution's rows against
+/// truth, at the GPS fixes against GPS), for plots. NaN where a value is absent.
 #[derive(Debug, Clone, Default)]
 pub struct Series {
     pub t: Vec<f64>,
+    /// The solution row each sample belongs to (index into `EvalInput::solution`).
+    pub row: Vec<usize>,
     /// solution − reference, NED (m)
     pub err_ned: Vec<[f64; 3]>,
-    /// solution's 1-σ, NED (m); NaN when absent
+    /// solution's 1-σ, NED (m)
     pub std_ned: Vec<[f64; 3]>,
+    /// solution − reference velocity, NED (m/s); NaN when the reference has none
+    pub err_vel_ned: Vec<[f64; 3]>,
+    /// solution's velocity 1-σ, NED (m/s)
+    pub std_vel_ned: Vec<[f64; 3]>,
+    /// solution − truth roll, pitch, yaw (deg; roll and yaw wrapped to ±180°); NaN without truth
+    pub err_att_deg: Vec<[f64; 3]>,
+    /// solution's attitude 1-σ, roll, pitch, yaw (deg)
+    pub std_att_deg: Vec<[f64; 3]>,
     pub in_outage: Vec<bool>,
     /// outage windows (s)
     pub outages: Vec<(f64, f64)>,
+}
+
+impl Series {
+    /// Height error (m, up) minus its value at the first sample: the table's "height error wrt
+    /// start of navigation".
+    pub fn height_rel_err_m(&self) -> Vec<f64> {
+        let d0 = self.err_ned.first().map_or(0.0, |e| e[2]);
+        self.err_ned.iter().map(|e| -(e[2] - d0)).collect()
+    }
 }
 
 /// Gaps in the valid fixes longer than 1.5 nominal periods: (last fix, next fix).
@@ -136,7 +156,7 @@ pub fn evaluate(input: &EvalInput) -> Result<(Report, Series), EvalError> {
     let mut report =
         Report { rows: sol.len(), nav_start_t: sol[nav0].t, nav_end_t: sol[sol.len() - 1].t, ..Default::default() };
     for r in sol {
-        report.mode_rows[Mode::ALL.iter().position(|m| *m == r.mode).unwrap_or(0)] += 1;
+        report.mode_rows.count(r.mode);
     }
     let outages: Vec<(f64, f64)> =
         outage_windows(&input.gps).into_iter().filter(|w| w.1 > report.nav_start_t).collect();
@@ -214,9 +234,15 @@ pub fn evaluate(input: &EvalInput) -> Result<(Report, Series), EvalError> {
             in_pos.push(e.pos, r.std_ned_m);
             in_vel.push(e.vel, r.std_vel_ned_m_s);
         }
+        let nan = |s: [Option<f64>; 3]| s.map(|s| s.unwrap_or(f64::NAN));
         series.t.push(e.t);
+        series.row.push(e.i);
         series.err_ned.push(e.pos);
-        series.std_ned.push(r.std_ned_m.map(|s| s.unwrap_or(f64::NAN)));
+        series.std_ned.push(nan(r.std_ned_m));
+        series.err_vel_ned.push(e.vel);
+        series.std_vel_ned.push(nan(r.std_vel_ned_m_s));
+        series.err_att_deg.push(e.att.unwrap_or([f64::NAN; 3]));
+        series.std_att_deg.push(nan(r.std_att_deg));
         series.in_outage.push(out);
     }
     report.position_rms_m = pos.axes();
@@ -225,7 +251,7 @@ pub fn evaluate(input: &EvalInput) -> Result<(Report, Series), EvalError> {
     report.height_rel_rms_m = h_rel.axes().n;
     report.velocity_rms_m_s = vel_all.axes();
     report.velocity_rms_gps_m_s = vel_gps.axes();
-    report.attitude_rms_deg = att.get().map(|a| [a.n, a.e, a.d]);
+    report.attitude_rms_deg = att.get().map(|a| Attitude { roll: a.n, pitch: a.e, yaw: a.d });
     if report.reference == "truth" {
         report.consistency = Consistency { position: in_pos.get(), velocity: in_vel.get() };
         for &(a, b) in &outages {
@@ -241,7 +267,7 @@ pub fn evaluate(input: &EvalInput) -> Result<(Report, Series), EvalError> {
                 drift_out.push(dr);
                 let h = dr[0].hypot(dr[1]);
                 o.max_drift_m = o.max_drift_m.max(h);
-                o.end_drift_m = [dr[0], dr[1]];
+                o.end_drift_m = Axes { n: dr[0], e: dr[1], d: dr[2] };
                 o.max_error_m = o.max_error_m.max(e.pos[0].hypot(e.pos[1]));
                 o.rows += 1;
                 o.rows_marked_outage += usize::from(sol[e.i].mode == Mode::Outage);
