@@ -163,8 +163,10 @@ fn summary_line(o: &crate::run::RunOutcome, wall_s: f64) -> String {
     let pace = covered.filter(|_| wall_s > 0.0).map(|c| format!(" (×{:.2})", c / wall_s)).unwrap_or_default();
     let [align, nav, outage, fault] = e.mode_rows;
     let rows = format!(
-        "{} rows (ALIGN {align}, NAV {nav}, OUTAGE {outage}, FAULT {fault}), {} mode changes",
-        e.rows, e.mode_changes
+        "{} rows (ALIGN {align}, NAV {nav}, OUTAGE {outage}, FAULT {fault}), {} mode change{}",
+        e.rows,
+        e.mode_changes,
+        if e.mode_changes == 1 { "" } else { "s" }
     );
     match o.interrupted {
         Some(signal) => format!(

@@ -25,7 +25,7 @@ pub enum ConfigError {
     #[error("--set {assignment:?}: expected KEY=VALUE")]
     NotAnAssignment { assignment: String },
     /// `at` says where (`--set key` or `file:line: key`).
-    #[error("{at}: unknown key{}", keys::did_you_mean(suggestion.as_deref()))]
+    #[error("{at}: unknown key {key}{}", keys::did_you_mean(suggestion.as_deref()))]
     UnknownKey { at: String, key: String, suggestion: Option<String> },
     /// `at` says where and what (`--set key=value` or `file:line: key = value`).
     #[error("{at}: {message}")]
@@ -171,7 +171,7 @@ impl NavConfig {
             let (key, value) = (o.key.as_str(), o.value.as_str());
             let Some(default) = known.get(key) else {
                 return Err(ConfigError::UnknownKey {
-                    at: o.origin.about_key(key),
+                    at: o.origin.about(key, value),
                     key: key.to_string(),
                     suggestion: keys::nearest(key, known.keys().map(String::as_str)).map(str::to_string),
                 });
@@ -211,7 +211,16 @@ impl NavConfig {
                 None => ConfigError::Invalid(format!("{}: {}", e.key, e.message)),
             }
         })?;
-        c.validate()?;
+        // a value out of its range: said where the override that set it was given
+        c.validate().map_err(|e| match e {
+            ConfigError::Invalid(m) => match overrides.iter().rev().find(|o| m.starts_with(o.key.as_str())) {
+                Some(o) => {
+                    ConfigError::BadValue { at: o.origin.about(&o.key, &o.value), key: o.key.clone(), message: m }
+                }
+                None => ConfigError::Invalid(m),
+            },
+            other => other,
+        })?;
         Ok(c)
     }
 }
@@ -278,7 +287,12 @@ mod tests {
             "--set gps.lever_arm_m=1: expected an array of 3 numbers in m (default [0.0, 0.0, 0.0]), got the integer 1"
         );
         let e = c.with_overrides(&["ekf.corection_delay_s=1"]).unwrap_err().to_string();
-        assert_eq!(e, "--set ekf.corection_delay_s: unknown key; did you mean ekf.correction_delay_s?");
+        assert_eq!(
+            e,
+            "--set ekf.corection_delay_s=1: unknown key ekf.corection_delay_s; did you mean ekf.correction_delay_s?"
+        );
+        let e = c.with_overrides(&["ekf.correction_delay_s=0"]).unwrap_err().to_string();
+        assert!(e.starts_with("--set ekf.correction_delay_s=0: ekf.correction_delay_s = 0 must be in (0, 1]"), "{e}");
         let e = c.with_overrides(&["filter=papr"]).unwrap_err().to_string();
         assert!(e.starts_with("--set filter=papr: unknown value papr; did you mean paper?"), "{e}");
         let e = c.with_overrides(&["mag.declination_deg=east"]).unwrap_err().to_string();
