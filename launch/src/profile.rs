@@ -135,7 +135,7 @@ impl Profile {
                 nav_sets.push(o);
                 continue;
             }
-            let at = o.origin.about(&o.key, &o.value);
+            let at = o.at();
             let v = parse_literal(&o.value).map_err(|m| ProfileError::Invalid(format!("{at}: {m}")))?;
             let parts: Vec<&str> = o.key.split('.').collect();
             let mut node = &mut root;
@@ -161,7 +161,7 @@ impl Profile {
                 o.key == e.key || e.key.starts_with(&format!("{}.", o.key)) || o.key.starts_with(&format!("{}.", e.key))
             });
             match set {
-                Some(o) => ProfileError::Invalid(format!("{}: {}", o.origin.about(&o.key, &o.value), e.message)),
+                Some(o) => ProfileError::Invalid(format!("{}: {}", o.at(), e.message)),
                 None => ProfileError::Invalid(format!("{}: {}", in_file(&e.key).about_key(&e.key), e.message)),
             }
         })?;
@@ -169,7 +169,12 @@ impl Profile {
         // the profile's [nav] table first, then the command line's
         let mut all: Vec<Override> = keys::flatten(&profile.nav)
             .into_iter()
-            .map(|(k, v)| Override { origin: in_file(&format!("nav.{k}")), key: k, value: v.to_string() })
+            .map(|(k, v)| Override {
+                origin: in_file(&format!("nav.{k}")),
+                written: format!("nav.{k}"),
+                key: k,
+                value: v.to_string(),
+            })
             .collect();
         all.extend(nav_sets);
         Ok((profile, all))
@@ -286,7 +291,7 @@ mod tests {
         let e = NavConfig::default().with(&nav).unwrap_err().to_string();
         assert!(
             e.starts_with(&format!(
-                "{}:{line}: ekf.correction_delay_s = \"abc\": expected a number in s",
+                "{}:{line}: nav.ekf.correction_delay_s = \"abc\": expected a number in s",
                 bad.display()
             )),
             "{e}"

@@ -29,18 +29,11 @@ pub fn bins() -> &'static Path {
         let dir = profile_dir();
         let profile = if dir.file_name().is_some_and(|n| n == "release") { "release" } else { "test" };
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        for args in [
-            vec!["build", "--workspace", "--bins"],
-            vec!["build", "--package", "strapnav-msgs", "--example", "nav_listener"],
-        ] {
-            let status = Command::new(&cargo)
-                .args(&args)
-                .args(["--profile", profile])
-                .current_dir(root())
-                .status()
-                .expect("cargo runs"); // ok: a test environment without cargo cannot test anything
-            assert!(status.success(), "cargo {} failed", args.join(" "));
-        }
+        // one invocation: the example built apart would resolve other features and rebuild
+        // half the dependency tree
+        let args = ["build", "--workspace", "--bins", "--example", "nav_listener", "--profile", profile];
+        let status = Command::new(&cargo).args(args).current_dir(root()).status().expect("cargo runs"); // ok: a test environment without cargo cannot test anything
+        assert!(status.success(), "cargo {} failed", args.join(" "));
         dir
     })
 }

@@ -234,20 +234,59 @@ fn a_driver_killed_mid_run_is_restarted_reported_and_the_run_completes() {
 }
 
 #[test]
-fn bad_configuration_is_one_clear_line_and_a_failure_exit() {
+fn bad_configuration_is_one_clear_line_naming_the_key_its_type_and_the_nearest_known_one() {
     let out = out_dir("bad-config").display().to_string();
-    let cases: [(&[&str], &str); 4] = [
-        (&["run", "launch/paper.toml", "--out", &out, "--set", "nav.ekf.no_such_key=1"], "no_such_key"),
-        (&["run", "launch/no_such_profile.toml", "--out", &out], "no_such_profile.toml"),
-        (&["run", "launch/replay.toml", "--out", &out, "--dataset", "/no/such/dataset"], "/no/such/dataset"),
-        (&["run", "launch/paper.toml", "--out", &out, "--set", "run.colour=blue"], "colour"),
+    // a profile with a mistake in it, to be named with its line
+    let profile = out_dir("bad-config-profile").join("bad.toml");
+    let text = std::fs::read_to_string(strapnav_system_tests::root().join(DRIVE)).unwrap_or_default();
+    let text = text.replacen("seed = 3", "seed = \"three\"", 1);
+    let line = text.lines().position(|l| l.contains("\"three\"")).map(|i| i + 1).unwrap_or(0);
+    std::fs::write(&profile, &text).unwrap_or_else(|e| panic!("{}: {e}", profile.display()));
+    let profile = profile.display().to_string();
+    let at_line = format!("{profile}:{line}: sources.imu.seed: expected an unsigned integer");
+    let run = |set: &'static str| -> Vec<String> {
+        ["run", "launch/paper.toml", "--out", out.as_str(), "--set", set].iter().map(|s| s.to_string()).collect()
+    };
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (run("nav.ekf.no_such_key=1"), vec!["--set nav.ekf.no_such_key=1", "unknown key ekf.no_such_key"]),
+        (
+            run("ekf.correction_delay_s=abc"),
+            vec!["--set ekf.correction_delay_s=abc", "expected a number in s (default 0.05)", "\"abc\""],
+        ),
+        (run("gps.lever_arm_m=1"), vec!["--set gps.lever_arm_m=1", "expected an array of 3 numbers in m"]),
+        (run("sources.imu.seed=abc"), vec!["--set sources.imu.seed=abc", "expected an unsigned integer"]),
+        (run("run.nmae=x"), vec!["--set run.nmae=x", "unknown key run.nmae", "did you mean run.name?"]),
+        (
+            run("ekf.corection_delay_s=0.1"),
+            vec!["unknown key ekf.corection_delay_s", "did you mean ekf.correction_delay_s?"],
+        ),
+        (run("sources.imu.kind=simm"), vec!["unknown value simm", "did you mean sim?"]),
+        (vec!["run".into(), profile.clone(), "--out".into(), out.clone()], vec![at_line.as_str()]),
+        (
+            vec!["run".into(), "launch/no_such_profile.toml".into(), "--out".into(), out.clone()],
+            vec!["no_such_profile.toml"],
+        ),
+        (
+            vec![
+                "run".into(),
+                "launch/replay.toml".into(),
+                "--out".into(),
+                out.clone(),
+                "--dataset".into(),
+                "/no/such/dataset".into(),
+            ],
+            vec!["/no/such/dataset"],
+        ),
     ];
     for (args, named) in cases {
-        let done = strapnav_cmd(args);
-        assert!(!done.status.success(), "{args:?} succeeded");
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let done = strapnav_cmd(&args);
+        assert_eq!(done.status.code(), Some(1), "{args:?}: {}", done.stderr);
         let lines: Vec<&str> = done.stderr.trim().lines().collect();
         assert_eq!(lines.len(), 1, "{args:?}: not one line:\n{}", done.stderr);
-        assert!(lines[0].contains(named), "{args:?}: {:?} does not name {named:?}", lines[0]);
+        for n in named {
+            assert!(lines[0].contains(n), "{args:?}: {:?} does not say {n:?}", lines[0]);
+        }
     }
 }
 
@@ -284,7 +323,8 @@ fn an_interrupted_run_exits_128_plus_the_signal_and_exports_what_was_recorded() 
         // what was recorded up to the interrupt is exported, from the first sample on, in order
         let rows = solution(&out.join("solution.csv"));
         let (first, last) = (rows.first().map(|r| r.t), rows.last().map(|r| r.t));
-        assert!(first.is_some_and(|t| t < 0.5), "{name}: the solution starts at {first:?} s");
+        // a live run records from its first IMU sample (t = 0.01 s)
+        assert!(first.is_some_and(|t| (t - 0.01).abs() < 1e-6), "{name}: the solution starts at {first:?} s");
         assert!(last.is_some_and(|t| t >= seen && t < 150.0), "{name}: the solution ends at {last:?} s, seen {seen} s");
         assert!(rows.windows(2).all(|w| w[1].t > w[0].t), "{name}: rows in time order");
         // stopping did not wait for work the interrupted run does not need

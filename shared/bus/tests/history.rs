@@ -3,7 +3,7 @@
 
 use core::time::Duration;
 use strapnav_bus::{Bus, BusConfig, Flow, event_loop, remove_run_files};
-use strapnav_msgs::{Message, ModeChange, mode};
+use strapnav_msgs::{ModeChange, mode};
 
 #[test]
 fn a_late_subscriber_gets_the_last_mode_at_once() {

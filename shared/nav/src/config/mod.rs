@@ -41,6 +41,9 @@ pub struct Override {
     pub key: String,
     pub value: String,
     pub origin: Origin,
+    /// The key as it was written (`nav.ekf.x` in a launch profile for the key `ekf.x`), for
+    /// messages.
+    pub written: String,
 }
 
 impl Override {
@@ -49,7 +52,13 @@ impl Override {
         let (key, value) = assignment
             .split_once('=')
             .ok_or_else(|| ConfigError::NotAnAssignment { assignment: assignment.to_string() })?;
-        Ok(Self { key: key.trim().to_string(), value: value.trim().to_string(), origin: Origin::CommandLine })
+        let key = key.trim().to_string();
+        Ok(Self { written: key.clone(), key, value: value.trim().to_string(), origin: Origin::CommandLine })
+    }
+
+    /// Where and what, for a message: `--set key=value` or `file:line: key = value`.
+    pub fn at(&self) -> String {
+        self.origin.about(&self.written, &self.value)
     }
 }
 
@@ -171,13 +180,12 @@ impl NavConfig {
             let (key, value) = (o.key.as_str(), o.value.as_str());
             let Some(default) = known.get(key) else {
                 return Err(ConfigError::UnknownKey {
-                    at: o.origin.about(key, value),
+                    at: o.at(),
                     key: key.to_string(),
                     suggestion: keys::nearest(key, known.keys().map(String::as_str)).map(str::to_string),
                 });
             };
-            let bad =
-                |message: String| ConfigError::BadValue { at: o.origin.about(key, value), key: key.into(), message };
+            let bad = |message: String| ConfigError::BadValue { at: o.at(), key: key.into(), message };
             let v = parse_literal(value).map_err(bad)?;
             if !keys::fits(&v, default) {
                 let optional = OPTIONAL_KEYS.iter().any(|(k, _)| *k == key);
@@ -203,20 +211,14 @@ impl NavConfig {
         let c: NavConfig = keys::locate(root).map_err(|e| {
             // the last override of that key (or of a key inside it) is the one that failed
             match overrides.iter().rev().find(|o| o.key == e.key || o.key.starts_with(&format!("{}.", e.key))) {
-                Some(o) => ConfigError::BadValue {
-                    at: o.origin.about(&o.key, &o.value),
-                    key: o.key.clone(),
-                    message: e.message,
-                },
+                Some(o) => ConfigError::BadValue { at: o.at(), key: o.key.clone(), message: e.message },
                 None => ConfigError::Invalid(format!("{}: {}", e.key, e.message)),
             }
         })?;
         // a value out of its range: said where the override that set it was given
         c.validate().map_err(|e| match e {
             ConfigError::Invalid(m) => match overrides.iter().rev().find(|o| m.starts_with(o.key.as_str())) {
-                Some(o) => {
-                    ConfigError::BadValue { at: o.origin.about(&o.key, &o.value), key: o.key.clone(), message: m }
-                }
+                Some(o) => ConfigError::BadValue { at: o.at(), key: o.key.clone(), message: m },
                 None => ConfigError::Invalid(m),
             },
             other => other,
