@@ -133,3 +133,39 @@ fn bad_input_is_one_clear_line_and_a_failure_exit() {
     assert!(err.contains("missing") && err.contains("not a dataset directory"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The workspace's declared `rust-version` is the oldest toolchain that builds it: no older
+/// than any dependency's own (iceoryx2 0.10 and nalgebra 0.35 need 1.89; the code's let-chains
+/// need 1.88).
+#[test]
+fn the_declared_rust_version_is_what_the_dependencies_need() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--manifest-path"])
+        .arg(root.join("Cargo.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // "1.89" and "1.89.0" are the same version
+    let version = |v: &str| -> Vec<u32> {
+        let mut parts: Vec<u32> = v.split('.').map(|x| x.parse().unwrap_or(0)).collect();
+        parts.resize(3, 0);
+        parts
+    };
+    let members: Vec<&str> = meta["workspace_members"].as_array().unwrap().iter().filter_map(|m| m.as_str()).collect();
+    let mut ours = None;
+    let mut needed = (vec![0], String::new());
+    for p in meta["packages"].as_array().unwrap() {
+        let Some(rv) = p["rust_version"].as_str() else { continue };
+        if members.contains(&p["id"].as_str().unwrap_or("")) {
+            ours = Some(version(rv));
+        } else if version(rv) > needed.0 {
+            needed = (version(rv), format!("{} {}", p["name"], p["version"]));
+        }
+    }
+    let ours = ours.expect("the workspace declares a rust-version");
+    assert!(ours >= needed.0, "rust-version {ours:?} is older than {} needs ({:?})", needed.1, needed.0);
+    assert!(ours >= vec![1, 88, 0], "let-chains need 1.88");
+}
