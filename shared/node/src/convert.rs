@@ -340,6 +340,18 @@ mod tests {
     }
 
     #[test]
+    fn the_client_docs_list_every_reason_with_its_code_name_and_wording() {
+        let doc = include_str!("../../../docs/clients.md");
+        for (reason, code) in REASONS {
+            let row = format!("| {code} | {} | {} |", m::reason::NAMES[code as usize], reason.describe());
+            assert!(doc.contains(&row), "docs/clients.md lacks the row {row}");
+        }
+        for (code, name) in m::mode::NAMES.iter().enumerate() {
+            assert!(doc.contains(&format!("| {code} | {name} | ")), "docs/clients.md lacks mode {code} {name}");
+        }
+    }
+
+    #[test]
     fn an_unknown_mode_code_is_never_read_as_navigating() {
         assert_eq!(mode_of(99), n::Mode::Fault);
         assert_eq!(reason_of(99), None);
