@@ -194,9 +194,8 @@ pub fn run(o: crate::run::RunOptions) -> Result<Option<i32>> {
     if !(o.speed > 0.0 && o.speed.is_finite()) {
         anyhow::bail!("--speed {} must be a positive number", o.speed);
     }
-    let started = std::time::Instant::now();
     let outcome = crate::run::run(&o)?;
-    say!("{}", summary_line(&outcome, started.elapsed().as_secs_f64()));
+    say!("{}", summary_line(&outcome, outcome.wall_s));
     if let Some(signal) = outcome.interrupted {
         return Ok(Some(signal));
     }

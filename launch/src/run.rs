@@ -39,6 +39,8 @@ pub struct RunOutcome {
     pub export: strapnav_node::log::ExportSummary,
     /// Event times of the first and last IMU sample of the sources, when known.
     pub span_s: Option<(f64, f64)>,
+    /// Wall time from starting the processes to their end (s; building them is not in it).
+    pub wall_s: f64,
 }
 
 /// Where the process binaries are: next to this executable.
@@ -238,6 +240,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed });
     let span_s = imu_span(&profile.sources);
     let mut monitor = Monitor::new(&bus, clock, drivers, span_s)?;
+    let started = std::time::Instant::now();
     let result = supervise(&profile, &mut procs, &run_file, &out, &mut || monitor.tick());
     monitor.finish();
     let interrupted = match &result {
@@ -254,6 +257,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             None
         }
     };
+    let wall_s = started.elapsed().as_secs_f64();
     // every process has exited: now the run's files can go
     if let Err(e) = release_prefix(&bus) {
         tracing::warn!("cannot remove the run's shared memory: {e:#}");
@@ -276,7 +280,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         None => reference_dataset(&profile.sources, &out)?,
         Some(_) => None,
     };
-    Ok(RunOutcome { out, solution, reference, interrupted, export: summary, span_s })
+    Ok(RunOutcome { out, solution, reference, interrupted, export: summary, span_s, wall_s })
 }
 
 /// The drivers: the processes whose streams start the pipeline (stopped first on an interrupt).

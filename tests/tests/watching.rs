@@ -168,3 +168,38 @@ fn echo_waits_for_a_topic_that_appears_later_and_says_so() {
     assert_clean(&out, &prefix);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_python_client_written_from_the_docs_follows_a_live_run() {
+    // the official binding, as docs/clients.md tells an outside developer to use it
+    let script = strapnav_system_tests::root().join("docs/examples/follow.py");
+    let probe = Command::new("python3").args(["-c", "import iceoryx2"]).output();
+    assert!(
+        probe.as_ref().is_ok_and(|o| o.status.success()),
+        "python3 with the iceoryx2 binding is needed: pip install iceoryx2==0.10.0 ({probe:?})"
+    );
+    let run = Run::start("python", DRIVE, &["--speed", "10"]);
+    // joining 8 s of event time in: the mode (ALIGN since 1.5 s) comes from the topic's history
+    follow(&run.prefix, 800);
+    let got = Command::new("python3")
+        .arg(&script)
+        .args([run.prefix.as_str(), "--count", "50"])
+        .output()
+        .expect("python3 runs"); // ok: test
+    let text = String::from_utf8_lossy(&got.stdout).to_string();
+    assert!(got.status.success(), "the Python client failed:\n{text}\n{}", String::from_utf8_lossy(&got.stderr));
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines.first().is_some_and(|l| l.starts_with("mode ALIGN at ")), "no current mode first:\n{text}");
+    let rows: Vec<Vec<&str>> =
+        lines.iter().filter(|l| !l.starts_with("mode ")).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 50, "{text}");
+    for r in &rows {
+        let t: f64 = r[0].parse().unwrap_or(f64::NAN);
+        let lat: f64 = r[1].parse().unwrap_or(f64::NAN);
+        assert!(t > 7.0 && (lat - 44.7866).abs() < 0.01 && r[4] == "ALIGN", "{r:?}");
+    }
+    run.signal(libc::SIGTERM);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert_eq!(done.status.code(), Some(143), "{}", done.stderr);
+    assert_clean(&out, &prefix);
+}
