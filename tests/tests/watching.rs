@@ -110,9 +110,36 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
         }
     }
 
+    // Ctrl-C ends an echo with 130 and takes its node off the bus
+    let nodes = || {
+        std::fs::read_dir(std::env::temp_dir().join("strapnav").join(&run.prefix).join("nodes"))
+            .map(|d| d.count())
+            .unwrap_or(0)
+    };
+    let before = nodes();
+    let mut child = echo(&run.out, &["ins"]).stdout(Stdio::piped()).spawn().expect("echo"); // ok: test
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("piped")).read_line(&mut first).expect("a line"); // ok: test
+    assert!(nodes() > before, "echo's node is on the bus");
+    // SAFETY: kill(2) with a valid signal on the echo this test started
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let status = child.wait().expect("echo is reaped"); // ok: test
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(nodes(), before, "echo left its node behind");
+
     run.signal(libc::SIGINT);
     let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
     assert_eq!(done.status.code(), Some(130), "{}", done.stderr);
+    // a log redirected to a file or a pipe holds no terminal colour codes
+    assert!(!done.stderr.contains('\u{1b}'), "ANSI codes in a redirected stderr:\n{}", done.stderr);
+    assert_clean(&out, &prefix);
+
+    // an echo of a run that has ended says so and fails, instead of waiting forever
+    let got = echo(&out, &["solution"]).output().expect("echo runs"); // ok: test
+    assert_eq!(got.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&got.stderr).contains("the run has ended"), "{got:?}");
     assert_clean(&out, &prefix);
 }
 
