@@ -244,9 +244,10 @@ impl Bus {
             last_seq: Cell::new(None),
             last_ack: Cell::new(None),
             lost: Cell::new(0),
+            early: RefCell::new(Vec::new()),
         };
         // the first receive establishes this side of every connection (0.10)
-        sub.receive_raw(|_| {})?;
+        sub.connect()?;
         Ok(sub)
     }
 

@@ -78,8 +78,9 @@ impl Bus {
             last_seq: Cell::new(None),
             last_ack: Cell::new(None),
             lost: Cell::new(0),
+            early: RefCell::new(Vec::new()),
         };
-        sub.receive_raw(|_| {})?;
+        sub.connect()?;
         Ok(Some(Observed { sub, factory }))
     }
 }

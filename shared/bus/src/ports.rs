@@ -219,6 +219,9 @@ pub struct Sub<M: Message> {
     pub(crate) last_ack: Cell<Option<Instant>>,
     /// messages of the current publisher instance that never arrived (a live queue overflowed)
     pub(crate) lost: Cell<u64>,
+    /// what the first receive (the one that connects) found: a topic's history, kept for the
+    /// first drain
+    pub(crate) early: RefCell<Vec<M>>,
 }
 
 impl<M: Message> Sub<M> {
@@ -250,13 +253,28 @@ impl<M: Message> Sub<M> {
         Ok(n)
     }
 
+    /// The first receive, which establishes this side of every connection (iceoryx2 0.10);
+    /// what it finds (a topic's history delivered already) waits for the first drain.
+    pub(crate) fn connect(&self) -> Result<(), BusError> {
+        let mut early = Vec::new();
+        self.receive_raw(|m| early.push(m))?;
+        *self.early.borrow_mut() = early;
+        Ok(())
+    }
+
     /// Everything queued, oldest first; HELLO probes are dropped here.
     pub fn drain(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
-        self.receive_raw(|m| {
+        let early = self.early.take();
+        let mut n = 0;
+        for m in early.into_iter().filter(|m| m.flags() & flags::HELLO == 0) {
+            f(m);
+            n += 1;
+        }
+        Ok(n + self.receive_raw(|m| {
             if m.flags() & flags::HELLO == 0 {
                 f(m)
             }
-        })
+        })?)
     }
 
     pub fn listener(&self) -> &Listener<ipc::Service> {
