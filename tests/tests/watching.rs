@@ -44,7 +44,10 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 3, "{text}");
     for l in &lines {
-        assert!(l.contains("fix: valid") && l.contains("lat: 44.78") && l.contains("° ") && l.contains(" m/s"), "{l}");
+        assert!(
+            l.contains("fix: valid") && l.contains("lat: 44.78") && l.contains("°, lon: ") && l.contains(" m/s"),
+            "{l}"
+        );
         let seq: u64 =
             l.split("seq: ").nth(1).and_then(|r| r.split(',').next()).and_then(|s| s.parse().ok()).unwrap_or(0);
         assert!(seq > 0 && seq < 1000, "seq {seq}: the publisher's count");

@@ -8,7 +8,8 @@
 //!
 //! Frames and units: NED navigation frame, FRD body frame, radians, metres, seconds, SI.
 //! Booleans are `u32` (0/1) and absent values NaN, so a C, C++ or Python client reads them
-//! without Rust's layout rules. The C layout of [`NavSolution`] is spelled out on the struct.
+//! without Rust's layout rules. Every message's C layout, the codes and the services' settings
+//! are in `docs/clients.md` (checked against these definitions by `tests/c_layout.rs`).
 
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
