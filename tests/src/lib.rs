@@ -239,3 +239,24 @@ pub fn evaluate(dataset: &Path, solution: &Path) -> strapnav_eval::Report {
     let input = strapnav_eval::EvalInput::load(dataset, solution).expect("evaluation input loads"); // ok: test
     strapnav_eval::evaluate(&input).expect("evaluation runs").0 // ok: test
 }
+
+/// Follow a run's solution with the outside consumer (`nav_listener`) until it has had
+/// `count` solutions: the tests' way to wait until a live run is that far along. Returns the
+/// event time of the last one (s; NaN if it printed none).
+pub fn follow(prefix: &str, count: u64) -> f64 {
+    use std::io::BufRead;
+    let mut consumer = Command::new(nav_listener())
+        .args(["--prefix", prefix, "--count", &count.to_string()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("the consumer starts"); // ok: test
+    let mut last = String::new();
+    if let Some(out) = consumer.stdout.take() {
+        for line in std::io::BufReader::new(out).lines() {
+            last = line.unwrap_or_default();
+        }
+    }
+    // reaped, not left a zombie beside the run
+    assert!(consumer.wait().is_ok_and(|s| s.success()), "the consumer failed");
+    last.split(',').next().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN)
+}

@@ -1,12 +1,13 @@
 //! The distributed service end to end: every test starts the real processes through
 //! `strapnav run`, in its own iceoryx2 prefix, and checks that the run left nothing behind.
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use strapnav_io::Mode;
-use strapnav_system_tests::{Run, assert_clean, evaluate, nav_listener, out_dir, processes_of, solution, strapnav_cmd};
+use strapnav_system_tests::{
+    Run, assert_clean, evaluate, follow, nav_listener, out_dir, processes_of, solution, strapnav_cmd,
+};
 
 const DRIVE: &str = "tests/profiles/drive.toml";
 const DRIVE_SCENARIO: &str = "tests/scenarios/drive.toml";
@@ -191,19 +192,8 @@ fn an_injected_gps_outage_is_declared_within_the_timeout_and_ends_at_the_first_f
 fn a_driver_killed_mid_run_is_restarted_reported_and_the_run_completes() {
     let run = Run::start("kill", DRIVE, &["--speed", "10"]);
     // wait until the run is 80 s (event time) in: the consumer returns after 8000 solutions
-    let mut consumer = Command::new(nav_listener())
-        .args(["--prefix", &run.prefix, "--count", "8000"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("the consumer starts"); // ok: test
-    let mut last = String::new();
-    for line in BufReader::new(consumer.stdout.take().expect("piped")).lines() {
-        // ok: test
-        last = line.unwrap_or_default();
-    }
-    // reaped, not left a zombie beside the run
-    assert!(consumer.wait().is_ok_and(|s| s.success()), "the consumer failed");
-    assert!(last.split(',').next().and_then(|t| t.parse::<f64>().ok()).is_some_and(|t| t > 60.0), "last: {last}");
+    let last = follow(&run.prefix, 8000);
+    assert!(last > 60.0, "the consumer's last solution is at {last} s");
     let gps: Vec<i32> = processes_of(&run.out)
         .into_iter()
         .filter(|pid| {
@@ -288,23 +278,6 @@ fn bad_configuration_is_one_clear_line_naming_the_key_its_type_and_the_nearest_k
             assert!(lines[0].contains(n), "{args:?}: {:?} does not say {n:?}", lines[0]);
         }
     }
-}
-
-/// Follow a run's solution with the outside consumer until it has `count` solutions; the event
-/// time of the last one (s).
-fn follow(prefix: &str, count: u64) -> f64 {
-    let mut consumer = Command::new(nav_listener())
-        .args(["--prefix", prefix, "--count", &count.to_string()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("the consumer starts"); // ok: test
-    let mut last = String::new();
-    for line in BufReader::new(consumer.stdout.take().expect("piped")).lines() {
-        // ok: test
-        last = line.unwrap_or_default();
-    }
-    assert!(consumer.wait().is_ok_and(|s| s.success()), "the consumer failed");
-    last.split(',').next().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN)
 }
 
 #[test]

@@ -4,19 +4,9 @@
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 use std::process::{Command, Stdio};
-use strapnav_system_tests::{Run, assert_clean, nav_listener, out_dir, strapnav};
+use strapnav_system_tests::{Run, assert_clean, follow, out_dir, strapnav};
 
 const DRIVE: &str = "tests/profiles/drive.toml";
-
-/// Follow a run's solution with the outside consumer until it has `count` solutions.
-fn follow(prefix: &str, count: u64) {
-    let done = Command::new(nav_listener())
-        .args(["--prefix", prefix, "--count", &count.to_string()])
-        .stdout(Stdio::null())
-        .status()
-        .expect("the consumer runs"); // ok: test
-    assert!(done.success(), "the consumer failed");
-}
 
 fn echo(run: &Path, args: &[&str]) -> Command {
     let mut c = Command::new(strapnav());

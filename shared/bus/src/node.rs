@@ -227,9 +227,20 @@ impl Bus {
     /// A subscriber of `M`.
     pub fn subscriber<M: Message>(&self) -> Result<Sub<M>, BusError> {
         let (pubsub, event) = self.service::<M>()?;
+        self.subscribe_to(&pubsub, &event, BUFFER)
+    }
+
+    /// A subscriber and its listener on a topic's services, connected: its first receive
+    /// establishes this side of every connection (0.10), and keeps what it finds.
+    pub(crate) fn subscribe_to<M: Message>(
+        &self,
+        pubsub: &PortFactory<ipc::Service, M, ()>,
+        event: &iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+        buffer: usize,
+    ) -> Result<Sub<M>, BusError> {
         let subscriber = pubsub
             .subscriber_builder()
-            .buffer_size(BUFFER)
+            .buffer_size(buffer)
             .create()
             .map_err(|e| topic_err(M::TOPIC, "create the subscriber")(format!("{e:?}")))?;
         let listener = event
@@ -246,7 +257,6 @@ impl Bus {
             lost: Cell::new(0),
             early: RefCell::new(Vec::new()),
         };
-        // the first receive establishes this side of every connection (0.10)
         sub.connect()?;
         Ok(sub)
     }

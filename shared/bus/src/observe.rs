@@ -2,7 +2,6 @@
 //! it exists (never create it), with whatever settings its creator gave it, and read what its
 //! service says of itself.
 
-use super::node::Services;
 use super::*;
 use iceoryx2::service::builder::event::EventOpenError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
@@ -47,40 +46,21 @@ impl Bus {
     /// Subscribe to `M`'s topic if it exists (`None` while it does not: the run's processes
     /// have not created it yet). Never creates a service.
     pub fn observe<M: Message>(&self) -> Result<Option<Observed<M>>, BusError> {
-        let err = |what: &'static str| move |e: String| BusError::Topic { topic: M::TOPIC, what, message: e };
-        let name: ServiceName = M::TOPIC.try_into().map_err(|e| err("name the service")(format!("{e:?}")))?;
-        let services: Services<M> = {
-            let pubsub = match self.node.service_builder(&name).publish_subscribe::<M>().open() {
-                Ok(p) => p,
-                Err(PublishSubscribeOpenError::DoesNotExist) => return Ok(None),
-                Err(e) => return Err(err("open the publish-subscribe service")(format!("{e:?}"))),
-            };
-            let event = match self.node.service_builder(&name).event().open() {
-                Ok(e) => e,
-                Err(EventOpenError::DoesNotExist) => return Ok(None),
-                Err(e) => return Err(err("open the event service")(format!("{e:?}"))),
-            };
-            (pubsub, event)
+        let name: ServiceName =
+            M::TOPIC.try_into().map_err(|e| topic_err(M::TOPIC, "name the service")(format!("{e:?}")))?;
+        let factory = match self.node.service_builder(&name).publish_subscribe::<M>().open() {
+            Ok(p) => p,
+            Err(PublishSubscribeOpenError::DoesNotExist) => return Ok(None),
+            Err(e) => return Err(topic_err(M::TOPIC, "open the publish-subscribe service")(format!("{e:?}"))),
         };
-        let (factory, event) = services;
+        let event = match self.node.service_builder(&name).event().open() {
+            Ok(e) => e,
+            Err(EventOpenError::DoesNotExist) => return Ok(None),
+            Err(e) => return Err(topic_err(M::TOPIC, "open the event service")(format!("{e:?}"))),
+        };
+        // whatever buffer the creator allowed, up to ours
         let buffer = BUFFER.min(factory.static_config().subscriber_max_buffer_size());
-        let subscriber = factory
-            .subscriber_builder()
-            .buffer_size(buffer)
-            .create()
-            .map_err(|e| err("create the subscriber")(format!("{e:?}")))?;
-        let listener = event.listener_builder().create().map_err(|e| err("create the listener")(format!("{e:?}")))?;
-        let sub = Sub {
-            subscriber,
-            listener,
-            acker: Rc::clone(&self.acker),
-            lossless: self.lossless_for::<M>(),
-            last_seq: Cell::new(None),
-            last_ack: Cell::new(None),
-            lost: Cell::new(0),
-            early: RefCell::new(Vec::new()),
-        };
-        sub.connect()?;
+        let sub = self.subscribe_to(&factory, &event, buffer)?;
         Ok(Some(Observed { sub, factory }))
     }
 }
