@@ -1,6 +1,6 @@
 //! The launcher on the run's bus while it runs: it starts a live run's clock once every driver
 //! is connected (`sys/start`), and follows the supervisor's status (`sys/status`) for the
-//! progress display and the final summary.
+//! progress line on a terminal.
 
 use anyhow::Result;
 use core::time::Duration;

@@ -58,9 +58,9 @@ fn unique_prefix() -> String {
 /// The nodes alive in the run's prefix other than this launcher's probe (dead ones are
 /// cleaned up on the way).
 fn alive_nodes(bus: &BusConfig) -> Result<Vec<strapnav_bus::NodeInfo>> {
-    const PROBE: &str = "strapnav-launcher";
-    let probe = strapnav_bus::Bus::open(bus, PROBE)?;
-    let nodes = probe.sweep_dead_nodes().into_iter().filter(|n| n.alive && n.name != PROBE).collect();
+    // the launcher's own node name: not a process of a run, nor an outside one
+    let probe = strapnav_bus::Bus::open(bus, crate::monitor::NODE)?;
+    let nodes = probe.sweep_dead_nodes().into_iter().filter(|n| n.alive && n.name != crate::monitor::NODE).collect();
     drop(probe);
     Ok(nodes)
 }
@@ -184,6 +184,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         Some(d) => d,
         None => default_date(&profile.sources)?,
     };
+    let first_imu_ns = first_imu_time(&profile.sources)?;
     let spec = RunSpec {
         launcher_pid: std::process::id(),
         bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
@@ -192,8 +193,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
             speed: o.speed,
             watermark_budget_ms: 200.0,
             heartbeat_s: 0.1,
-            // live: the IMU's first sample is due now, the rest at `speed` × real time
-            origin_ns: if o.fast { 0 } else { first_imu_time(&profile.sources)? },
+            // live: the IMU's first sample is due when the launcher starts the clock (sys/start)
+            origin_ns: if o.fast { 0 } else { first_imu_ns },
             // given on sys/start once every driver is connected
             epoch_mono_ns: 0,
             trace: profile.run.trace,
@@ -238,7 +239,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     }
     let drivers = procs.iter().filter(|p| DRIVERS.contains(&binary_name(p))).count();
     let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed });
-    let span_s = imu_span(&profile.sources);
+    let span_s = imu_span(&profile.sources, first_imu_ns);
     let mut monitor = Monitor::new(&bus, clock, drivers, span_s)?;
     let started = std::time::Instant::now();
     let result = supervise(&profile, &mut procs, &run_file, &out, &mut || monitor.tick());
@@ -313,8 +314,8 @@ fn report_warnings(log: &Path) {
 
 /// Event times (s) of the IMU stream's first and last samples, when cheaply known (the
 /// progress bar's length): a dataset's file, read at both ends, or a simulation's scenario.
-fn imu_span(sources: &BTreeMap<Sensor, SourceSpec>) -> Option<(f64, f64)> {
-    let first = first_imu_time(sources).ok()? as f64 / 1e9;
+fn imu_span(sources: &BTreeMap<Sensor, SourceSpec>, first_ns: i64) -> Option<(f64, f64)> {
+    let first = first_ns as f64 / 1e9;
     let last = match sources.get(&Sensor::Imu)? {
         SourceSpec::Dataset { dir } => strapnav_io::last_time(&dir.join("imu.csv")).ok()??,
         SourceSpec::Sim { scenario, .. } => strapnav_sim::Scenario::load(scenario).ok()?.vehicle.end_s,
