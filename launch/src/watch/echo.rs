@@ -56,6 +56,7 @@ fn follow<M: Fields>(bus: &Bus, spec: &strapnav_node::RunSpec, o: &EchoOptions<'
     let mut ended = false;
     let mut closed = false;
     let mut failure = None;
+    let mut last_look = std::time::Instant::now();
     let exit = event_loop(&[observed.sub.listener()], DEADLINE, None, || {
         observed.sub.drain(|msg| {
             if ended || closed || o.count.is_some_and(|c| printed >= c) {
@@ -91,9 +92,12 @@ fn follow<M: Fields>(bus: &Bus, spec: &strapnav_node::RunSpec, o: &EchoOptions<'
         if ended || closed || failure.is_some() || o.count.is_some_and(|c| printed >= c) {
             return Ok(Flow::Stop);
         }
-        if !launcher_alive(spec) {
-            failure = Some(anyhow::anyhow!("the run ended (its launcher is gone) before {} said END", M::TOPIC));
-            return Ok(Flow::Stop);
+        if last_look.elapsed() >= DEADLINE {
+            last_look = std::time::Instant::now();
+            if !launcher_alive(spec) {
+                failure = Some(anyhow::anyhow!("the run ended (its launcher is gone) before {} said END", M::TOPIC));
+                return Ok(Flow::Stop);
+            }
         }
         Ok(Flow::Continue)
     })?;
