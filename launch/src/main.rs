@@ -1,6 +1,7 @@
 //! `strapnav`: the one command of the project (see the README).
 
 mod build;
+mod claim;
 mod commands;
 mod monitor;
 mod procs;

@@ -131,6 +131,26 @@ pub(crate) fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: 
         .with_context(|| format!("cannot start {}", binary.display()))
 }
 
+/// What ended a process, in words: the signal that killed it, or its exit code with the error
+/// it reported (its log's last error line: the service's own one-line error), if any.
+fn why_it_ended(status: std::process::ExitStatus, log: &Path) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    if let Some(sig) = status.signal() {
+        // SAFETY: strsignal returns a pointer to a static, NUL-terminated description (or null)
+        let name = unsafe {
+            let p = libc::strsignal(sig);
+            if p.is_null() { String::new() } else { std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned() }
+        };
+        return format!("was killed by signal {sig} ({name})");
+    }
+    let code = status.code().unwrap_or(-1);
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    match text.lines().rev().find(|l| l.contains(": error: ") || l.contains(" ERROR ")) {
+        Some(l) => format!("failed (exit code {code}): {}", l.trim()),
+        None => format!("failed (exit code {code}); its log: {}", log.display()),
+    }
+}
+
 /// How a supervised run ended (a failure is an error).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Ended {
@@ -191,9 +211,11 @@ pub(crate) fn supervise(
                 tracing::warn!("{} exited ({status}); restarting in {delay} s", p.name);
                 p.restart_at = Some(Instant::now() + Duration::from_secs_f64(delay.max(0.0)));
             } else {
-                let tail = std::fs::read_to_string(out.join(format!("{}.log", p.name))).unwrap_or_default();
-                let last = tail.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
-                failure = Some(anyhow::anyhow!("process {} failed ({status}): {last}", p.name));
+                failure = Some(anyhow::anyhow!(
+                    "process {} {}",
+                    p.name,
+                    why_it_ended(status, &out.join(format!("{}.log", p.name)))
+                ));
                 return Ok(Flow::Stop);
             }
         }

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use core::time::Duration;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use strapnav_bus::BusConfig;
+use strapnav_bus::{BusConfig, RootOwner};
 use strapnav_msgs::topics;
 use strapnav_node::run::{BusSection, OutSection, RunSpec, Timing};
 use strapnav_node::{Sensor, SourceSpec};
@@ -55,8 +55,8 @@ fn unique_prefix() -> String {
     format!("sn{}x{}_", std::process::id(), nanos % 100_000)
 }
 
-/// The nodes alive in the run's prefix other than this launcher's probe (dead ones are
-/// cleaned up on the way).
+/// The nodes alive in the run's prefix other than this launcher's probe (dead ones' resources
+/// are removed on the way, by iceoryx2's stale-resource clean-up).
 fn alive_nodes(bus: &BusConfig) -> Result<Vec<strapnav_bus::NodeInfo>> {
     // the launcher's own node name: not a process of a run, nor an outside one
     let probe = strapnav_bus::Bus::open(bus, crate::monitor::NODE)?;
@@ -65,10 +65,11 @@ fn alive_nodes(bus: &BusConfig) -> Result<Vec<strapnav_bus::NodeInfo>> {
     Ok(nodes)
 }
 
-/// Make sure no live run holds the prefix (a node of one of our process names is alive); files
-/// a crashed run left behind are removed, unless outside processes are attached (a consumer
-/// waiting for the run: welcome, and its files are not ours to delete).
-fn claim_prefix(bus: &BusConfig, profile: &Profile, path: &Path) -> Result<()> {
+/// Make sure no live run holds the prefix in this root (a node of one of our process names is
+/// alive; the prefix lock already refused one the launcher knows of); what a crashed run left
+/// behind is removed, unless outside processes are attached (a consumer waiting for the run:
+/// welcome, and its files are not ours to delete).
+fn claim_prefix(bus: &BusConfig, root: RootOwner, profile: &Profile, path: &Path) -> Result<()> {
     if strapnav_bus::run_files(bus).is_empty() {
         return Ok(());
     }
@@ -82,18 +83,29 @@ fn claim_prefix(bus: &BusConfig, profile: &Profile, path: &Path) -> Result<()> {
         bail!("{}: prefix {:?} is in use by a live run: {}", path.display(), bus.prefix, ours.join(", "));
     }
     if alive.is_empty() {
-        tracing::warn!("prefix {:?}: removing what an earlier run left behind", bus.prefix);
-        strapnav_bus::remove_run_files(bus)?;
+        let c = strapnav_bus::remove_run_files(bus, root)?;
+        if !c.removed.is_empty() {
+            tracing::warn!(
+                "prefix {:?}: removed what an earlier run left behind ({} files)",
+                bus.prefix,
+                c.removed.len()
+            );
+        }
     }
     Ok(())
 }
 
-/// After the run: remove its shared memory, unless outside processes are still attached (they
-/// release their part when they exit).
-fn release_prefix(bus: &BusConfig) -> Result<()> {
+/// After the run: remove what its domain leaves, unless outside processes are still attached
+/// (they release their part when they exit). Only the domain's own files go (see
+/// `strapnav_bus::remove_run_files`); anything else is named, not deleted.
+fn release_prefix(bus: &BusConfig, root: RootOwner) -> Result<()> {
     let alive = alive_nodes(bus)?;
     if alive.is_empty() {
-        strapnav_bus::remove_run_files(bus)?;
+        let c = strapnav_bus::remove_run_files(bus, root)?;
+        if !c.left.is_empty() {
+            let names: Vec<String> = c.left.iter().map(|p| p.display().to_string()).collect();
+            tracing::warn!("prefix {:?}: left in place, not known to be this run's: {}", bus.prefix, names.join(", "));
+        }
     } else {
         let who: Vec<String> = alive.iter().map(|n| format!("pid {}", n.pid)).collect();
         tracing::warn!(
@@ -143,6 +155,12 @@ fn check_sources(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<()> {
 
 /// Run a profile to its end.
 pub fn run(o: &RunOptions) -> Result<RunOutcome> {
+    // no file of the run is world-writable, whatever the umask (the processes inherit it)
+    // SAFETY: umask(2) only swaps the process's file-mode mask
+    unsafe {
+        let old = libc::umask(0o002);
+        libc::umask(old | 0o002);
+    }
     let (mut profile, nav_sets) = Profile::load(&o.profile, &o.sets)?;
     // --dataset points every replay source at one dataset
     if let Some(d) = &o.dataset {
@@ -168,7 +186,11 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         crate::build::build_services(&bins, &needed)?;
     }
     let out = o.out.clone().or(profile.run.out.clone()).unwrap_or_else(|| PathBuf::from("out").join(&profile.run.name));
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let prefix = profile.run.prefix.clone().unwrap_or_else(unique_prefix);
+    // nothing is changed before the prefix and the output folder are ours
+    let about = format!("launcher pid {}, out {}", std::process::id(), out.display());
+    let _claim = crate::claim::claim(&prefix, &out, &about)
+        .with_context(|| format!("{}: the run cannot start", o.profile.display()))?;
     for e in std::fs::read_dir(&out)?.flatten() {
         let n = e.file_name().to_string_lossy().to_string();
         if n.ends_with(".resume") || (n.ends_with(".log") && n != "messages.log") {
@@ -176,10 +198,13 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     let out = out.canonicalize()?;
-    let prefix = profile.run.prefix.clone().unwrap_or_else(unique_prefix);
     let root = profile.run.root.clone().unwrap_or_else(|| std::env::temp_dir().join("strapnav").join(&prefix));
+    // the default root is the prefix's own (one a crashed run of it left is ours to remove); a
+    // given one that exists is someone's (a user's folder, another domain's): it stays
+    let root_owner = if profile.run.root.is_some() && root.exists() { RootOwner::Given } else { RootOwner::Run };
+    std::fs::create_dir_all(&root).with_context(|| format!("run.root {}: cannot create", root.display()))?;
     let bus = BusConfig { prefix: prefix.clone(), root, lossless: o.fast };
-    claim_prefix(&bus, &profile, &o.profile)?;
+    claim_prefix(&bus, root_owner, &profile, &o.profile)?;
     let date = match profile.run.date {
         Some(d) => d,
         None => default_date(&profile.sources)?,
@@ -241,6 +266,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed });
     let span_s = imu_span(&profile.sources, first_imu_ns);
     let mut monitor = Monitor::new(&bus, clock, drivers, span_s)?;
+    // the monitor's node made the domain's management segment, world-writable: not ours to be
+    strapnav_bus::restrict_global_mgmt(&bus).with_context(|| format!("prefix {:?}", bus.prefix))?;
     let started = std::time::Instant::now();
     let result = supervise(&profile, &mut procs, &run_file, &out, &mut || monitor.tick());
     monitor.finish();
@@ -260,12 +287,24 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     };
     let wall_s = started.elapsed().as_secs_f64();
     // every process has exited: now the run's files can go
-    if let Err(e) = release_prefix(&bus) {
+    if let Err(e) = release_prefix(&bus, root_owner) {
         tracing::warn!("cannot remove the run's shared memory: {e:#}");
     }
-    result?;
+    // what was recorded is exported however the run ended
     let solution = out.join("solution.csv");
-    let summary = strapnav_node::log::export_solution(&spec.out.log, &solution)?;
+    let exported = strapnav_node::log::export_solution(&spec.out.log, &solution);
+    if let Err(failure) = result {
+        return Err(match exported {
+            Ok(x) => failure.context(format!(
+                "the run failed; what was recorded is exported: {} ({} rows, to t = {:.2} s)",
+                solution.display(),
+                x.rows,
+                x.last_t_s.unwrap_or(0.0)
+            )),
+            Err(e) => failure.context(format!("the run failed, and nothing could be exported: {e}")),
+        });
+    }
+    let summary = exported?;
     if summary.corrupt > 0 || summary.truncated {
         tracing::warn!(
             "{}: {} corrupt frame(s), truncated: {}",

@@ -93,22 +93,40 @@ pub struct Run {
 impl Run {
     /// Start `strapnav run PROFILE --out OUT --set run.prefix=P` plus `args`.
     pub fn start(tag: &str, profile: &str, args: &[&str]) -> Self {
-        let out = out_dir(tag);
-        let prefix = prefix(tag);
-        let child = Command::new(strapnav())
-            .arg("run")
+        Self::start_in(&out_dir(tag), &prefix(tag), profile, args, None)
+    }
+
+    /// [`start`](Self::start) with a given output folder and prefix, and optionally the
+    /// launcher's umask.
+    pub fn start_in(out: &Path, prefix: &str, profile: &str, args: &[&str], umask: Option<u32>) -> Self {
+        use std::os::unix::process::CommandExt;
+        let mut cmd = Command::new(strapnav());
+        cmd.arg("run")
             .arg(profile)
             .arg("--out")
-            .arg(&out)
+            .arg(out)
             .arg("--set")
             .arg(format!("run.prefix={prefix}"))
             .args(args)
             .current_dir(root())
             .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("strapnav run starts"); // ok: test
-        Self { out, prefix, child: Some(child) }
+            .stderr(Stdio::piped());
+        if let Some(mask) = umask {
+            // SAFETY: umask(2) between fork and exec only swaps the child's file-mode mask
+            unsafe {
+                cmd.pre_exec(move || {
+                    libc::umask(mask as libc::mode_t);
+                    Ok(())
+                });
+            }
+        }
+        let child = cmd.spawn().expect("strapnav run starts"); // ok: test
+        Self { out: out.to_path_buf(), prefix: prefix.to_string(), child: Some(child) }
+    }
+
+    /// The launcher's pid.
+    pub fn pid(&self) -> Option<i32> {
+        self.child.as_ref().and_then(|c| i32::try_from(c.id()).ok())
     }
 
     /// Send `signal` to the launcher (as a terminal's Ctrl-C or a service manager would).
@@ -178,6 +196,7 @@ impl Drop for Run {
         for f in shm_files(&self.prefix) {
             let _ = std::fs::remove_file(f);
         }
+        let _ = std::fs::remove_file(prefix_lock(&self.prefix));
         let _ = std::fs::remove_dir_all(std::env::temp_dir().join("strapnav").join(&self.prefix));
     }
 }
@@ -203,6 +222,24 @@ pub fn processes_of(out: &Path) -> Vec<i32> {
     pids
 }
 
+/// The pid of the run's process named `name` (the launcher gives each `--name NAME`).
+pub fn process_named(out: &Path, name: &str) -> Option<i32> {
+    let needle = format!("--name\0{name}\0");
+    processes_of(out).into_iter().find(|pid| {
+        std::fs::read(format!("/proc/{pid}/cmdline"))
+            .map(|c| String::from_utf8_lossy(&c).contains(&needle))
+            .unwrap_or(false)
+    })
+}
+
+/// Send `signal` to a process (by pid) of a run the test started.
+pub fn signal(pid: i32, signal: i32) {
+    // SAFETY: kill(2) with a valid signal number has no memory effects
+    unsafe {
+        libc::kill(pid, signal);
+    }
+}
+
 /// `/dev/shm` files of a prefix.
 pub fn shm_files(prefix: &str) -> Vec<PathBuf> {
     let mut v = Vec::new();
@@ -224,6 +261,13 @@ pub fn assert_clean(out: &Path, prefix: &str) {
     assert!(shm.is_empty(), "shared memory left behind: {shm:?}");
     let root = std::env::temp_dir().join("strapnav").join(prefix);
     assert!(!root.exists(), "iceoryx2 root folder left behind: {}", root.display());
+    let lock = prefix_lock(prefix);
+    assert!(!lock.exists(), "the run's prefix lock left behind: {}", lock.display());
+}
+
+/// The launcher's lock of a prefix (held while the run lives).
+pub fn prefix_lock(prefix: &str) -> PathBuf {
+    PathBuf::from(format!("/dev/shm/.strapnav-{prefix}.lock"))
 }
 
 /// A solution file's rows.

@@ -37,7 +37,7 @@ mod observe;
 mod ports;
 mod waiting;
 
-pub use files::{remove_run_files, run_files};
+pub use files::{Cleanup, RootOwner, global_mgmt_file, remove_run_files, restrict_global_mgmt, run_files};
 pub use node::{Bus, NodeInfo, WINDOW};
 pub use observe::{Observed, TopicInfo};
 pub use ports::{Pub, Sub};

@@ -31,5 +31,5 @@ fn a_late_subscriber_gets_the_last_mode_at_once() {
     assert_eq!(got, vec![(7, mode::NAV)], "the last mode only, at once");
     assert!(rounds <= 2, "{rounds} wake-ups");
     drop((observed, late, p, publisher_bus));
-    remove_run_files(&bc).unwrap();
+    remove_run_files(&bc, strapnav_bus::RootOwner::Run).unwrap();
 }

@@ -51,7 +51,7 @@ fn a_flood_into_a_slow_subscriber_loses_nothing_when_lossless() {
     drop(sub);
     let zero = sender.join().unwrap();
     drop(bus);
-    remove_run_files(&bc).unwrap();
+    remove_run_files(&bc, strapnav_bus::RootOwner::Run).unwrap();
     assert!(ended);
     assert_eq!(
         got.len() as i64,
@@ -102,7 +102,7 @@ fn a_subscriber_that_stalls_for_a_second_still_gets_everything() {
     let (ga, gb) = (a.map(|a| a.join().unwrap()).unwrap_or_else(|| (1..=n).collect()), b.join().unwrap());
     drop(p);
     drop(bus);
-    remove_run_files(&bc).unwrap();
+    remove_run_files(&bc, strapnav_bus::RootOwner::Run).unwrap();
     for (name, got) in [("fast", ga), ("stalling", gb)] {
         assert_eq!(
             got.len() as i64,
@@ -124,7 +124,7 @@ fn a_lost_acknowledgement_does_not_leave_its_publisher_waiting() {
     struct Cleanup(BusConfig);
     impl Drop for Cleanup {
         fn drop(&mut self) {
-            let _ = remove_run_files(&self.0);
+            let _ = remove_run_files(&self.0, strapnav_bus::RootOwner::Run);
         }
     }
     let _cleanup = Cleanup(bc.clone());

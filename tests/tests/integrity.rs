@@ -1,0 +1,129 @@
+//! A run that fails, or meets another run, stays honest and tidy: what was recorded is
+//! exported and the failure named; the launcher's death ends its processes and the next run
+//! cleans up; a run touches only what it owns (its prefix's files, the folders it made) and
+//! refuses, changing nothing, a prefix or an output folder a live run holds.
+
+use std::collections::BTreeMap;
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
+use strapnav_system_tests::{
+    Run, assert_clean, follow, out_dir, prefix, prefix_lock, process_named, processes_of, shm_files, signal, solution,
+};
+
+const DRIVE: &str = "tests/profiles/drive.toml";
+
+/// Every file of a folder (name → size).
+fn files(dir: &Path) -> BTreeMap<String, u64> {
+    std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| (e.file_name().to_string_lossy().into_owned(), e.metadata().map(|m| m.len()).unwrap_or(0)))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn world_writable(paths: impl IntoIterator<Item = PathBuf>) -> Vec<PathBuf> {
+    paths.into_iter().filter(|p| std::fs::metadata(p).is_ok_and(|m| m.permissions().mode() & 0o002 != 0)).collect()
+}
+
+#[test]
+fn a_failed_run_exports_what_was_recorded_and_names_what_failed() {
+    let run = Run::start("failed", DRIVE, &["--speed", "10"]);
+    let seen = follow(&run.prefix, 3000);
+    assert!(seen > 25.0, "the consumer's last solution is at {seen} s");
+    // the filter has no restart policy in this profile: its death fails the run
+    let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
+    signal(ekf, libc::SIGKILL);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(!done.status.success(), "a run whose filter was killed succeeded:\n{}", done.stderr);
+    assert!(done.stderr.contains("process ekf was killed by signal 9"), "the failure is not named:\n{}", done.stderr);
+    assert!(done.stderr.contains("what was recorded is exported"), "{}", done.stderr);
+    let rows = solution(&out.join("solution.csv"));
+    assert!(
+        rows.last().is_some_and(|r| r.t >= seen),
+        "the export ends at {:?} s, seen {seen} s",
+        rows.last().map(|r| r.t)
+    );
+    assert_clean(&out, &prefix);
+}
+
+#[test]
+fn the_launchers_death_ends_its_processes_and_the_next_run_cleans_up() {
+    let run = Run::start("launcher-death", DRIVE, &["--speed", "10"]);
+    follow(&run.prefix, 1000);
+    let (out, prefix) = (run.out.clone(), run.prefix.clone());
+    assert_eq!(processes_of(&out).len(), 8, "the run's 8 processes");
+    signal(run.pid().expect("launcher"), libc::SIGKILL); // ok: test
+    let done = run.wait();
+    assert_eq!(done.status.code(), None, "killed");
+    // each process gets SIGTERM from the kernel when its parent dies, and ends its loop
+    let start = std::time::Instant::now();
+    while !processes_of(&out).is_empty() && start.elapsed() < std::time::Duration::from_secs(5) {
+        std::thread::yield_now();
+    }
+    let waited = start.elapsed();
+    assert!(processes_of(&out).is_empty(), "orphans: {:?}", processes_of(&out));
+    assert!(waited < std::time::Duration::from_secs(2), "the processes took {waited:?} to end");
+    assert!(prefix_lock(&prefix).exists(), "a killed launcher cannot remove its lock (the kernel released it)");
+    // the next run of the prefix takes over the stale lock and the crashed run's files
+    let again = Run::start_in(&out, &prefix, DRIVE, &["--fast"], None);
+    let done = again.wait();
+    assert!(done.status.success(), "the next run failed:\n{}", done.stderr);
+    assert_clean(&out, &prefix);
+}
+
+#[test]
+fn a_run_touches_only_what_it_owns_and_refuses_what_a_live_run_holds() {
+    let pid = std::process::id();
+    // A: a live run whose prefix begins with B's, with no umask protection at all
+    let (out_a, prefix_a) = (out_dir("owner-a"), format!("snt_own{pid}AB_"));
+    let a = Run::start_in(&out_a, &prefix_a, DRIVE, &["--speed", "10"], Some(0));
+    follow(&prefix_a, 1000);
+    let shm_a = shm_files(&prefix_a);
+    let out_files = files(&out_a);
+    assert!(!shm_a.is_empty() && out_files.contains_key("messages.log"), "A is running: {out_files:?}");
+    let writable = world_writable(shm_a.iter().cloned().chain(out_files.keys().map(|f| out_a.join(f))));
+    assert!(writable.is_empty(), "world-writable files of a run started with umask 0: {writable:?}");
+
+    let refused = |tag: &str, prefix: &str, out: &Path, args: &[&str], why: &str| {
+        let done = Run::start_in(out, prefix, DRIVE, args, None).wait();
+        assert!(!done.status.success(), "{tag}: started beside the live run");
+        assert!(done.stderr.contains(why), "{tag}: not refused for {why:?}:\n{}", done.stderr);
+        let now = shm_files(&prefix_a);
+        assert!(shm_a.iter().all(|f| now.contains(f)), "{tag}: the live run's shared memory was touched");
+        let now = files(&out_a);
+        // every file is still there, and the logs have not shrunk (a driver rewrites its small
+        // `.resume` file as it goes: only that it exists counts)
+        let kept = |(f, size): (&String, &u64)| now.get(f).is_some_and(|n| n >= size || f.ends_with(".resume"));
+        assert!(out_files.iter().all(kept), "{tag}: the live run's output changed: {out_files:?} → {now:?}");
+    };
+    // B: a prefix that is the beginning of A's
+    let b_out = out_dir("owner-b");
+    refused("overlapping prefix", &format!("snt_own{pid}A"), &b_out, &["--fast"], "overlaps the live run's");
+    // C: A's prefix with another root
+    let root_c = out_dir("owner-c-root").display().to_string();
+    let set_root = format!("run.root={root_c}");
+    refused(
+        "same prefix, other root",
+        &prefix_a,
+        &out_dir("owner-c"),
+        &["--fast", "--set", &set_root],
+        "in use by a live run",
+    );
+    // D: another prefix, but A's output folder
+    refused("live output folder", &prefix("owner-d"), &out_a, &["--fast"], "the output folder of a live run");
+    let done = a.wait();
+    assert!(done.status.success(), "the live run was disturbed:\n{}", done.stderr);
+    assert_clean(&out_a, &prefix_a);
+
+    // a root that exists (a user's folder) keeps everything that was in it
+    let user_root = out_dir("owner-user-root");
+    std::fs::write(user_root.join("mine.txt"), "a user's file").expect("write"); // ok: test
+    let (out_e, prefix_e) = (out_dir("owner-e"), prefix("owner-e"));
+    let set_root = format!("run.root={}", user_root.display());
+    let done = Run::start_in(&out_e, &prefix_e, DRIVE, &["--fast", "--set", &set_root], None).wait();
+    assert!(done.status.success(), "{}", done.stderr);
+    assert_eq!(files(&user_root).keys().collect::<Vec<_>>(), ["mine.txt"], "the user's root after the run");
+    assert_clean(&out_e, &prefix_e);
+}
