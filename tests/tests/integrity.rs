@@ -127,3 +127,41 @@ fn a_run_touches_only_what_it_owns_and_refuses_what_a_live_run_holds() {
     assert_eq!(files(&user_root).keys().collect::<Vec<_>>(), ["mine.txt"], "the user's root after the run");
     assert_clean(&out_e, &prefix_e);
 }
+
+#[test]
+fn a_stalled_filter_makes_the_solution_fault_not_nav_and_navigation_recovers() {
+    let run = Run::start("stall-ekf", DRIVE, &["--speed", "10"]);
+    // 90 s of event time in: navigating (the drive aligns for 60 s)
+    let seen = follow(&run.prefix, 9000);
+    assert!(seen > 85.0, "the consumer's last solution is at {seen} s");
+    let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
+    signal(ekf, libc::SIGSTOP);
+    // the probe: the filter frozen for 2 s of wall time (20 s of event time at ×10)
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    signal(ekf, libc::SIGCONT);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(done.status.success(), "a stopped and continued filter failed the run:\n{}", done.stderr);
+    assert_clean(&out, &prefix);
+    let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
+    assert!(log.contains("filter stalled"), "the stall was not declared:\n{log}");
+    assert!(log.contains("filter corrections flow again"), "the recovery was not declared:\n{log}");
+
+    let reference = out.join("reference");
+    let input = strapnav_eval::EvalInput::load(&reference, &out.join("solution.csv")).expect("evaluation input"); // ok: test
+    let (_, series) = strapnav_eval::evaluate(&input).expect("evaluation"); // ok: test
+    let rows = &input.solution;
+    let fault: Vec<f64> = rows.iter().filter(|r| r.mode == strapnav_io::Mode::Fault).map(|r| r.t).collect();
+    let (from, to) = (fault.first().copied().unwrap_or(0.0), fault.last().copied().unwrap_or(0.0));
+    assert!(fault.len() > 100 && from > 85.0, "FAULT rows {} from {from} to {to} s", fault.len());
+    // no NAV row is far off: what the stall left wrong was FAULT
+    let mut worst = (0.0f64, 0.0f64);
+    for (k, e) in series.err_ned.iter().enumerate() {
+        let r = &rows[series.row[k]];
+        let h = e[0].hypot(e[1]);
+        if r.mode == strapnav_io::Mode::Nav && h > worst.0 {
+            worst = (h, r.t);
+        }
+    }
+    assert!(worst.0 < 10.0, "a NAV row {:.1} m off at t = {:.2} s (FAULT {from}–{to} s)", worst.0, worst.1);
+    assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
+}

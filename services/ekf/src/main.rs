@@ -58,6 +58,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
 
     let mut progress_sent = i64::MIN;
+    // live: the last event handled (the progress the heartbeats report)
+    let mut done_through = i64::MIN;
     let mut refused = 0u64;
     let mut outputs = 0u64;
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
@@ -72,6 +74,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             // live: event-time order as in replay, a silent source costing at most the budget
             let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
+            done_through = t;
             let r = match ev {
                 Ev::Ins(s) => {
                     ekf.on_ins(&convert::ins_from_msg(&s));
@@ -102,7 +105,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 _ => low,
             }
         } else {
-            i64::MAX - 1
+            // live: what was handled; the heartbeat that follows every wake-up with work done
+            // is the filter's liveness (the supervisor watches it)
+            done_through
         };
         tracing::debug!(
             "{}: progress {progress}, next {:?}, finished {}",

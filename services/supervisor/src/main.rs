@@ -7,7 +7,8 @@ use core::time::Duration;
 use std::collections::BTreeMap;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
-use strapnav_nav::supervisor::{GpsState, Supervisor};
+use strapnav_nav::liveness::{Change, Liveness};
+use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
 use strapnav_node::convert;
 use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -92,10 +93,50 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut last_sweep = std::time::Instant::now();
     let mut last_status: Option<std::time::Instant> = None;
     let has_gps = gps.is_some();
+    // live: a stage silent while its inputs keep coming has stalled (a replay cannot stall)
+    let mut liveness = (!fast).then(|| Liveness::new(spec.nav.supervisor.stall_s, spec.nav.ekf.correction_delay_s));
+    let mut heard = (i64::MIN, i64::MIN);
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), Some(STATUS_EVERY), || {
         drain(&mut merger)?;
+        if let Some(l) = &mut liveness {
+            let now = strapnav_bus::mono_ns();
+            let (ins_t, ekf_t) = (merger.watermark(0), merger.watermark(2));
+            if ins_t > heard.0 {
+                l.ins(now, ins_t);
+            }
+            if ekf_t > heard.1 {
+                l.filter(now, ekf_t);
+            }
+            heard = (ins_t, ekf_t);
+            if merger.ended(0) {
+                l.ended(Stage::Strapdown);
+            }
+            if merger.ended(2) {
+                l.ended(Stage::Filter);
+            }
+            for c in l.check(now) {
+                match c {
+                    Change::Stalled(stage, t) => {
+                        tracing::warn!(
+                            "{}: {stage:?} stalled (silent for over {} s of wall time)",
+                            args.name,
+                            spec.nav.supervisor.stall_s
+                        );
+                        sup.on_stalled(t, stage)
+                    }
+                    Change::Resumed(stage, t) => {
+                        tracing::warn!("{}: {stage:?} resumed", args.name);
+                        sup.on_resumed(t, stage)
+                    }
+                }
+            }
+            for c in sup.take_changes() {
+                tracing::info!("{}: {:?} at {:.2} s: {}", args.name, c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
+                mode_pub.send(convert::mode_to_msg(&c))?;
+            }
+        }
         // a process that subscribes to the mode or health late learns the last one at once
         mode_pub.serve_late_joiners()?;
         health_pub.serve_late_joiners()?;

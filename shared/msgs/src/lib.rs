@@ -75,8 +75,12 @@ pub mod reason {
     pub const IMU_STALE: u32 = 9;
     pub const IMU_RECOVERED: u32 = 10;
     pub const FILTER_DIVERGED: u32 = 11;
+    pub const FILTER_STALLED: u32 = 12;
+    pub const FILTER_RESUMED: u32 = 13;
+    pub const STRAPDOWN_STALLED: u32 = 14;
+    pub const STRAPDOWN_RESUMED: u32 = 15;
     /// Each code's name, indexed by the code.
-    pub const NAMES: [&str; 12] = [
+    pub const NAMES: [&str; 16] = [
         "ALIGNMENT_STARTED",
         "ALIGNMENT_RESTARTED",
         "ALIGNED",
@@ -89,6 +93,10 @@ pub mod reason {
         "IMU_STALE",
         "IMU_RECOVERED",
         "FILTER_DIVERGED",
+        "FILTER_STALLED",
+        "FILTER_RESUMED",
+        "STRAPDOWN_STALLED",
+        "STRAPDOWN_RESUMED",
     ];
 }
 

@@ -16,6 +16,7 @@ pub mod attitude;
 pub mod config;
 pub mod damping;
 pub mod ekf;
+pub mod liveness;
 pub mod mag_aiding;
 pub mod mechanization;
 pub mod messages;

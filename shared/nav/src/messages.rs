@@ -139,6 +139,15 @@ pub enum Reason {
     ImuStale,
     ImuRecovered,
     FilterDiverged,
+    /// The filter process stopped making progress (its outputs and heartbeats stopped while
+    /// the strapdown's states kept coming): the solution is uncorrected.
+    FilterStalled,
+    /// The filter's progress is back within the correction delay of the strapdown's states.
+    FilterResumed,
+    /// The strapdown's states stopped (the strapdown process, or the IMU before it).
+    StrapdownStalled,
+    /// The strapdown's states flow again.
+    StrapdownResumed,
 }
 
 impl Reason {
@@ -156,6 +165,10 @@ impl Reason {
             Reason::ImuStale => "IMU silent",
             Reason::ImuRecovered => "IMU back",
             Reason::FilterDiverged => "filter diverged",
+            Reason::FilterStalled => "filter stalled: the solution is uncorrected",
+            Reason::FilterResumed => "filter corrections flow again",
+            Reason::StrapdownStalled => "strapdown stalled: no navigation states",
+            Reason::StrapdownResumed => "strapdown states flow again",
         }
     }
 }

@@ -19,12 +19,32 @@ pub struct Supervisor {
     last_ins_ns: Option<i64>,
     /// mode to return to when a fault clears
     before_fault: Option<Mode>,
+    /// why the mode is FAULT (which decides what clears it)
+    fault: Option<Fault>,
     /// event time of the last transition: transitions never go back in time, even when a
     /// late input (a fix delayed past a deadline already declared, in live runs) causes one
     last_change_ns: i64,
     changes: Vec<ModeChange>,
     /// a valid fix has been seen (even one too inaccurate to use)
     seen_gps: bool,
+}
+
+/// A stage of the navigation whose liveness the supervisor watches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    Strapdown,
+    Filter,
+}
+
+/// Why the mode is FAULT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fault {
+    /// No IMU sample for `imu_stale_s` of event time: cleared by the next state.
+    ImuStale,
+    /// A stage stopped making progress (live): cleared when it catches up.
+    Stalled(Stage),
+    /// The filter diverged: not cleared.
+    Diverged,
 }
 
 /// The GPS stream's state, as the supervisor judges it (the run's status).
@@ -53,6 +73,7 @@ impl Supervisor {
             consecutive_rejections: 0,
             last_ins_ns: None,
             before_fault: None,
+            fault: None,
             last_change_ns: i64::MIN,
             changes: Vec::new(),
             seen_gps: false,
@@ -108,11 +129,51 @@ impl Supervisor {
         }
         if let Some(last) = self.last_ins_ns
             && t_ns - last >= self.stale_ns
-            && self.mode != Mode::Fault
+            && self.fault.is_none()
             && self.mode != Mode::Startup
         {
-            self.before_fault = Some(self.mode);
-            self.set(last + self.stale_ns, Mode::Fault, Reason::ImuStale);
+            self.enter_fault(last + self.stale_ns, Fault::ImuStale, Reason::ImuStale);
+        }
+    }
+
+    fn enter_fault(&mut self, t_ns: i64, fault: Fault, reason: Reason) {
+        self.before_fault = Some(self.mode);
+        self.fault = Some(fault);
+        self.set(t_ns, Mode::Fault, reason);
+    }
+
+    /// Leave a fault for the mode it interrupted (NAV or OUTAGE as the GPS now is).
+    fn leave_fault(&mut self, t_ns: i64, reason: Reason) {
+        let back = match self.before_fault.take().unwrap_or(Mode::Align) {
+            Mode::Nav | Mode::Outage if self.gps_good(t_ns) => Mode::Nav,
+            Mode::Nav | Mode::Outage => Mode::Outage,
+            m => m,
+        };
+        self.fault = None;
+        self.set(t_ns, back, reason);
+    }
+
+    /// Live: `stage` stopped making progress; FAULT from `t_ns` (the first event time its
+    /// silence left wrong) until [`on_resumed`](Self::on_resumed). A fault already declared
+    /// stays the one reported.
+    pub fn on_stalled(&mut self, t_ns: i64, stage: Stage) {
+        if self.fault.is_none() && self.mode != Mode::Startup {
+            let reason = match stage {
+                Stage::Strapdown => Reason::StrapdownStalled,
+                Stage::Filter => Reason::FilterStalled,
+            };
+            self.enter_fault(t_ns, Fault::Stalled(stage), reason);
+        }
+    }
+
+    /// Live: `stage` has caught up at `t_ns`.
+    pub fn on_resumed(&mut self, t_ns: i64, stage: Stage) {
+        if self.fault == Some(Fault::Stalled(stage)) {
+            let reason = match stage {
+                Stage::Strapdown => Reason::StrapdownResumed,
+                Stage::Filter => Reason::FilterResumed,
+            };
+            self.leave_fault(t_ns, reason);
         }
     }
 
@@ -120,9 +181,10 @@ impl Supervisor {
     pub fn on_ins(&mut self, s: &InsState) {
         self.advance(s.t_ns);
         self.last_ins_ns = Some(s.t_ns);
-        if self.mode == Mode::Fault && self.before_fault.is_some() {
-            let back = self.before_fault.take().unwrap_or(Mode::Align);
-            self.set(s.t_ns, back, Reason::ImuRecovered);
+        match self.fault {
+            Some(Fault::ImuStale) => self.leave_fault(s.t_ns, Reason::ImuRecovered),
+            Some(Fault::Stalled(Stage::Strapdown)) => self.leave_fault(s.t_ns, Reason::StrapdownResumed),
+            _ => {}
         }
         match s.phase {
             InsPhase::Waiting | InsPhase::Coarse | InsPhase::Fine => {
@@ -180,7 +242,8 @@ impl Supervisor {
                 self.set(o.t_ns, Mode::Nav, Reason::GpsRecovered);
             }
         }
-        if o.diverged && self.mode != Mode::Fault {
+        if o.diverged && self.fault != Some(Fault::Diverged) {
+            self.fault = Some(Fault::Diverged);
             self.before_fault = None;
             self.set(o.t_ns, Mode::Fault, Reason::FilterDiverged);
         }
@@ -280,5 +343,32 @@ mod tests {
         }
         let back = changes.last().unwrap();
         assert_eq!((back.mode, back.t_ns), (Mode::Nav, 2_500_000_000), "NAV from the outage's instant on");
+    }
+
+    #[test]
+    fn a_stalled_filter_is_a_fault_until_it_resumes_and_then_nav_or_outage_as_the_gps_is() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        assert_eq!(s.mode(), Mode::Nav);
+        s.on_stalled(1_050_000_000, Stage::Filter);
+        assert_eq!(s.mode(), Mode::Fault);
+        // states and fixes go on; neither clears a stalled filter, and no second fault is said
+        s.on_ins(&ins(1.1, InsPhase::Navigating));
+        s.on_gps(&fix(1.5));
+        s.on_stalled(1_600_000_000, Stage::Strapdown);
+        s.on_resumed(1_600_000_000, Stage::Strapdown);
+        assert_eq!(s.mode(), Mode::Fault);
+        s.on_resumed(1_700_000_000, Stage::Filter);
+        assert_eq!(s.mode(), Mode::Nav);
+        let changes: Vec<ModeChange> = s.take_changes().collect();
+        let reasons: Vec<Reason> = changes.iter().map(|c| c.reason).collect();
+        assert_eq!(reasons[reasons.len() - 2..], [Reason::FilterStalled, Reason::FilterResumed]);
+        // a stall that outlasts the GPS timeout returns to OUTAGE
+        s.on_stalled(2_000_000_000, Stage::Filter);
+        s.on_ins(&ins(4.0, InsPhase::Navigating));
+        s.on_resumed(4_000_000_000, Stage::Filter);
+        assert_eq!(s.mode(), Mode::Outage);
     }
 }

@@ -262,7 +262,7 @@ pub fn mode_of(code: u32) -> n::Mode {
 }
 
 /// Every reason with its wire code (the contract's [`m::reason`]).
-pub const REASONS: [(n::Reason, u32); 12] = [
+pub const REASONS: [(n::Reason, u32); 16] = [
     (n::Reason::AlignmentStarted, m::reason::ALIGNMENT_STARTED),
     (n::Reason::AlignmentRestarted, m::reason::ALIGNMENT_RESTARTED),
     (n::Reason::Aligned, m::reason::ALIGNED),
@@ -275,6 +275,10 @@ pub const REASONS: [(n::Reason, u32); 12] = [
     (n::Reason::ImuStale, m::reason::IMU_STALE),
     (n::Reason::ImuRecovered, m::reason::IMU_RECOVERED),
     (n::Reason::FilterDiverged, m::reason::FILTER_DIVERGED),
+    (n::Reason::FilterStalled, m::reason::FILTER_STALLED),
+    (n::Reason::FilterResumed, m::reason::FILTER_RESUMED),
+    (n::Reason::StrapdownStalled, m::reason::STRAPDOWN_STALLED),
+    (n::Reason::StrapdownResumed, m::reason::STRAPDOWN_RESUMED),
 ];
 
 /// The wire code of a reason.
@@ -293,6 +297,10 @@ pub fn reason_code(reason: n::Reason) -> u32 {
         n::Reason::ImuStale => m::reason::IMU_STALE,
         n::Reason::ImuRecovered => m::reason::IMU_RECOVERED,
         n::Reason::FilterDiverged => m::reason::FILTER_DIVERGED,
+        n::Reason::FilterStalled => m::reason::FILTER_STALLED,
+        n::Reason::FilterResumed => m::reason::FILTER_RESUMED,
+        n::Reason::StrapdownStalled => m::reason::STRAPDOWN_STALLED,
+        n::Reason::StrapdownResumed => m::reason::STRAPDOWN_RESUMED,
     }
 }
 

@@ -158,6 +158,16 @@ impl<E> Merger<E> {
         self.streams.iter().all(|s| !Self::waits_for(s) && s.queue.is_empty())
     }
 
+    /// Event time the stream is known to have reached (its last data or heartbeat).
+    pub fn watermark(&self, stream: usize) -> i64 {
+        self.streams[stream].watermark
+    }
+
+    /// Whether the stream sent its END.
+    pub fn ended(&self, stream: usize) -> bool {
+        self.streams[stream].ended
+    }
+
     /// Duplicates dropped per stream.
     pub fn duplicates(&self) -> Vec<u64> {
         self.streams.iter().map(|s| s.duplicates).collect()

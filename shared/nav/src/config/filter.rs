@@ -63,6 +63,9 @@ pub struct SupervisorConfig {
     pub rejections_for_outage: u32,
     /// No IMU sample for this long (s of event time) is a FAULT.
     pub imu_stale_s: f64,
+    /// Live runs: a stage silent for this long (s of wall time) while its inputs keep coming
+    /// is stalled (FAULT until it catches up).
+    pub stall_s: f64,
 }
 
 /// `[output]`
@@ -115,7 +118,7 @@ impl Default for PaperConfig {
 
 impl Default for SupervisorConfig {
     fn default() -> Self {
-        Self { rejections_for_outage: 3, imu_stale_s: 0.5 }
+        Self { rejections_for_outage: 3, imu_stale_s: 0.5, stall_s: 0.5 }
     }
 }
 

@@ -68,6 +68,7 @@ impl NavConfig {
             ("gps.default_vacc_m", self.gps.default_vacc_m),
             ("gps.default_sacc_m_s", self.gps.default_sacc_m_s),
             ("supervisor.imu_stale_s", self.supervisor.imu_stale_s),
+            ("supervisor.stall_s", self.supervisor.stall_s),
         ];
         for (name, v) in positive {
             if !(v > 0.0) {
