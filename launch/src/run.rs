@@ -305,6 +305,15 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         });
     }
     let summary = exported?;
+    tracing::debug!("launcher: peak memory {:.1} MiB (the run and its export)", strapnav_bus::peak_rss_mib());
+    if summary.out_of_order > 0 {
+        tracing::warn!(
+            "{}: {} solution(s) not after the one before them were left out of {}",
+            spec.out.log.display(),
+            summary.out_of_order,
+            solution.display()
+        );
+    }
     if summary.corrupt > 0 || summary.truncated {
         tracing::warn!(
             "{}: {} corrupt frame(s), truncated: {}",

@@ -99,7 +99,29 @@ impl Run {
     /// [`start`](Self::start) with a given output folder and prefix, and optionally the
     /// launcher's umask.
     pub fn start_in(out: &Path, prefix: &str, profile: &str, args: &[&str], umask: Option<u32>) -> Self {
-        use std::os::unix::process::CommandExt;
+        Self::start_with(out, prefix, profile, args, |cmd| {
+            use std::os::unix::process::CommandExt;
+            if let Some(mask) = umask {
+                // SAFETY: umask(2) between fork and exec only swaps the child's file-mode mask
+                unsafe {
+                    cmd.pre_exec(move || {
+                        libc::umask(mask as libc::mode_t);
+                        Ok(())
+                    });
+                }
+            }
+        })
+    }
+
+    /// [`start_in`](Self::start_in) with the launcher's command adjusted by `configure`
+    /// (environment, umask, …) before it starts.
+    pub fn start_with(
+        out: &Path,
+        prefix: &str,
+        profile: &str,
+        args: &[&str],
+        configure: impl FnOnce(&mut Command),
+    ) -> Self {
         let mut cmd = Command::new(strapnav());
         cmd.arg("run")
             .arg(profile)
@@ -111,15 +133,7 @@ impl Run {
             .current_dir(root())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        if let Some(mask) = umask {
-            // SAFETY: umask(2) between fork and exec only swaps the child's file-mode mask
-            unsafe {
-                cmd.pre_exec(move || {
-                    libc::umask(mask as libc::mode_t);
-                    Ok(())
-                });
-            }
-        }
+        configure(&mut cmd);
         let child = cmd.spawn().expect("strapnav run starts"); // ok: test
         Self { out: out.to_path_buf(), prefix: prefix.to_string(), child: Some(child) }
     }

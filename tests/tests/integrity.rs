@@ -165,3 +165,55 @@ fn a_stalled_filter_makes_the_solution_fault_not_nav_and_navigation_recovers() {
     assert!(worst.0 < 10.0, "a NAV row {:.1} m off at t = {:.2} s (FAULT {from}–{to} s)", worst.0, worst.1);
     assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
 }
+
+/// Each process's peak memory as it logged it (MiB), the launcher's from its own line.
+fn peaks(out: &Path, launcher_stderr: &str) -> BTreeMap<String, f64> {
+    let mut m = BTreeMap::new();
+    let parse = |text: &str| {
+        text.lines()
+            .find_map(|l| l.split("peak memory ").nth(1))
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse::<f64>().ok())
+    };
+    for p in ["imu", "gps", "baro", "mag", "strapdown", "ekf", "supervisor", "recorder"] {
+        let log = std::fs::read_to_string(out.join(format!("{p}.log"))).unwrap_or_default();
+        if let Some(v) = parse(&log) {
+            m.insert(p.to_string(), v);
+        }
+    }
+    if let Some(v) = parse(launcher_stderr) {
+        m.insert("launcher".to_string(), v);
+    }
+    m
+}
+
+#[test]
+fn a_long_fast_replay_holds_no_more_memory_than_a_short_one() {
+    let run = |tag: &str, scenario: &str| {
+        let sets: Vec<String> =
+            ["imu", "gps", "baro", "mag"].iter().map(|s| format!("sources.{s}.scenario={scenario}")).collect();
+        let mut args = vec!["--fast"];
+        for s in &sets {
+            args.extend(["--set", s.as_str()]);
+        }
+        let (out, prefix) = (out_dir(tag), prefix(tag));
+        let done = Run::start_with(&out, &prefix, DRIVE, &args, |cmd| {
+            cmd.env("RUST_LOG", "info,strapnav=debug");
+        })
+        .wait();
+        assert!(done.status.success(), "{tag}: {}", done.stderr);
+        assert_clean(&out, &prefix);
+        peaks(&out, &done.stderr)
+    };
+    // 160 s against 960 s of event time (6×)
+    let short = run("memory-short", "tests/scenarios/drive.toml");
+    let long = run("memory-long", "tests/scenarios/route_sydney.toml");
+    assert_eq!(short.len(), 9, "every process and the launcher said its peak: {short:?}");
+    for (p, s) in &short {
+        let l = long.get(p).copied().unwrap_or(f64::NAN);
+        assert!(
+            l <= s * 1.25 + 4.0,
+            "{p}: {l:.1} MiB for 960 s, {s:.1} MiB for 160 s (short {short:?}, long {long:?})"
+        );
+    }
+}

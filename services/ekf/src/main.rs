@@ -7,7 +7,7 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
 use strapnav_node::convert;
-use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
+use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{LiveOrder, Merger, Sensor};
 
@@ -66,7 +66,13 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), None, || {
         drain(&mut merger)?;
+        let mut popped = 0usize;
         loop {
+            // the merger holds a bounded share of each stream: refill it as it empties
+            if popped >= REFILL_EVERY {
+                popped = 0;
+                drain(&mut merger)?;
+            }
             // flow control: one event gives at most a few outputs
             if fast && !out.has_credit(8) {
                 break;
@@ -74,6 +80,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             // live: event-time order as in replay, a silent source costing at most the budget
             let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
+            popped += 1;
             done_through = t;
             let r = match ev {
                 Ev::Ins(s) => {

@@ -9,7 +9,7 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::pipeline::{is_published, solution_for};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_node::convert;
-use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
+use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{LiveOrder, Merger, Sensor};
 
@@ -100,7 +100,16 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             return Ok(Flow::Stop);
         }
         let mut sent = false;
+        let mut popped = 0usize;
         loop {
+            // the merger holds a bounded share of each stream: refill it as it empties
+            if popped >= REFILL_EVERY {
+                popped = 0;
+                if let Err(e) = drain(&mut merger, &mut strapdown, &mut ekf_progress) {
+                    failure = Some(e);
+                    return Ok(Flow::Stop);
+                }
+            }
             // fast: in event-time order, IMU t only once the filter is done through t − D
             let next = if fast {
                 match merger.peek_time() {
@@ -127,6 +136,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 merger.pop_forced()
             };
             let Some((_, _, ev)) = next else { break };
+            popped += 1;
             let result = match ev {
                 Ev::Imu(s) => match strapdown.on_imu(&convert::imu_from_msg(&s)) {
                     Ok(state) => {

@@ -10,7 +10,7 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::liveness::{Change, Liveness};
 use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
 use strapnav_node::convert;
-use strapnav_node::inbox::{clock_ns, feed, sensor_subscriber, warn_lost};
+use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
 use strapnav_node::{LiveOrder, Merger, Sensor};
 
@@ -140,13 +140,20 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         // a process that subscribes to the mode or health late learns the last one at once
         mode_pub.serve_late_joiners()?;
         health_pub.serve_late_joiners()?;
+        let mut popped = 0usize;
         loop {
+            // the merger holds a bounded share of each stream: refill it as it empties
+            if popped >= REFILL_EVERY {
+                popped = 0;
+                drain(&mut merger)?;
+            }
             if fast && !mode_pub.has_credit(4) {
                 break;
             }
             // live: the strapdown's state leads; a measurement waits for the state of its time
             let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
+            popped += 1;
             last_t = t;
             match ev {
                 Ev::Ins(s) => sup.on_ins(&convert::ins_from_msg(&s)),

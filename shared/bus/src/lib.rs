@@ -42,7 +42,8 @@ pub use node::{Bus, NodeInfo, WINDOW};
 pub use observe::{Observed, TopicInfo};
 pub use ports::{Pub, Sub};
 pub use waiting::{
-    Exit, Flow, event_loop, mono_ns, termination_requested, termination_signal, timer_loop, watch_termination,
+    Exit, Flow, event_loop, mono_ns, peak_rss_mib, termination_requested, termination_signal, timer_loop,
+    watch_termination,
 };
 
 /// Why a bus operation failed (iceoryx2's errors, named by what was being done).

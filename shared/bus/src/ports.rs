@@ -225,10 +225,12 @@ pub struct Sub<M: Message> {
 }
 
 impl<M: Message> Sub<M> {
-    pub(crate) fn receive_raw(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
+    pub(crate) fn receive_raw(&self, max: usize, mut f: impl FnMut(M)) -> Result<usize, BusError> {
         let mut n = 0;
         let mut hello = false;
-        while let Some(s) = self.subscriber.receive().map_err(|e| topic_err(M::TOPIC, "receive")(format!("{e:?}")))? {
+        while n < max
+            && let Some(s) = self.subscriber.receive().map_err(|e| topic_err(M::TOPIC, "receive")(format!("{e:?}")))?
+        {
             hello |= s.flags() & flags::HELLO != 0;
             if let Some(prev) = self.last_seq.get() {
                 // same publisher instance, sequence jumped: the queue overflowed in between
@@ -257,20 +259,27 @@ impl<M: Message> Sub<M> {
     /// what it finds (a topic's history delivered already) waits for the first drain.
     pub(crate) fn connect(&self) -> Result<(), BusError> {
         let mut early = Vec::new();
-        self.receive_raw(|m| early.push(m))?;
+        self.receive_raw(usize::MAX, |m| early.push(m))?;
         *self.early.borrow_mut() = early;
         Ok(())
     }
 
     /// Everything queued, oldest first; HELLO probes are dropped here.
-    pub fn drain(&self, mut f: impl FnMut(M)) -> Result<usize, BusError> {
+    pub fn drain(&self, f: impl FnMut(M)) -> Result<usize, BusError> {
+        self.drain_up_to(usize::MAX, f)
+    }
+
+    /// At most `max` of what is queued, oldest first (HELLO probes dropped, not counted). In
+    /// lossless mode what is left is not acknowledged, so its publisher waits: how a consumer
+    /// bounds what it holds.
+    pub fn drain_up_to(&self, max: usize, mut f: impl FnMut(M)) -> Result<usize, BusError> {
         let early = self.early.take();
         let mut n = 0;
         for m in early.into_iter().filter(|m| m.flags() & flags::HELLO == 0) {
             f(m);
             n += 1;
         }
-        Ok(n + self.receive_raw(|m| {
+        Ok(n + self.receive_raw(max.saturating_sub(n), |m| {
             if m.flags() & flags::HELLO == 0 {
                 f(m)
             }

@@ -132,6 +132,16 @@ pub fn mono_ns() -> i64 {
     ts.tv_sec.saturating_mul(1_000_000_000).saturating_add(ts.tv_nsec)
 }
 
+/// This process's peak resident memory so far (MiB; `getrusage`'s maximum RSS).
+pub fn peak_rss_mib() -> f64 {
+    // SAFETY: getrusage(2) fills the struct we own
+    let mut u: libc::rusage = unsafe { core::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    u.ru_maxrss as f64 / 1024.0
+}
+
 /// A timer's loop (a paced source with no inputs): call `handler`, sleep as long as it asks
 /// (`None`: done), repeat. The sleep is a WaitSet's, so SIGINT/SIGTERM end it at once.
 pub fn timer_loop(mut handler: impl FnMut() -> Result<Option<Duration>, BusError>) -> Result<Exit, BusError> {

@@ -18,8 +18,17 @@ pub fn sensor_subscriber<M: Message>(bus: &Bus, spec: &RunSpec, sensor: Sensor) 
     spec.sources.contains_key(&sensor).then(|| bus.subscriber()).transpose()
 }
 
-/// Drain one subscriber (if the process has it) into the merger as stream `k`; returns how
-/// many messages it took.
+/// The most events of one stream a process holds in its merger. The rest stay in the
+/// subscriber's queue, unacknowledged, so in `--fast` the publisher waits: memory is bounded
+/// whatever the dataset's length. Far above what one correction delay holds (D × rate).
+pub const STREAM_QUEUE_CAP: usize = 4096;
+
+/// How many pops between two refills of the merger from the subscribers (below the cap, so a
+/// stream held at the cap never runs dry while its publisher waits).
+pub const REFILL_EVERY: usize = STREAM_QUEUE_CAP / 4;
+
+/// Drain one subscriber (if the process has it) into the merger as stream `k`, up to
+/// [`STREAM_QUEUE_CAP`] events queued there; returns how many messages it took.
 pub fn feed<M: Message, E>(
     sub: Option<&Sub<M>>,
     merger: &mut Merger<E>,
@@ -28,7 +37,8 @@ pub fn feed<M: Message, E>(
 ) -> Result<usize, BusError> {
     let Some(s) = sub else { return Ok(0) };
     let now = clock_ns();
-    s.drain(|msg| {
+    let room = STREAM_QUEUE_CAP.saturating_sub(merger.queued(k));
+    s.drain_up_to(room, |msg| {
         if msg.is_end() {
             merger.end(k);
         } else if msg.flags() & flags::HEARTBEAT != 0 {

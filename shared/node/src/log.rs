@@ -147,6 +147,9 @@ pub struct ExportSummary {
     pub mode_changes: u64,
     pub corrupt: u64,
     pub truncated: bool,
+    /// Solutions not after the one before them in the log, not written (e.g. a restarted
+    /// strapdown's repeats).
+    pub out_of_order: u64,
     /// Event time of the last row (s); none when there is no row.
     pub last_t_s: Option<f64>,
     /// Rows per mode, as `solution.csv` spells them: ALIGN, NAV, OUTAGE, FAULT.
@@ -156,43 +159,54 @@ pub struct ExportSummary {
 /// `solution.csv` from a log: every recorded solution with the mode the supervisor held at its
 /// time (its last transition at or before it).
 pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError> {
-    let mut reader = LogReader::open(log)?;
-    let (mut solutions, mut modes) = (Vec::new(), Vec::new());
-    let mut frames = 0;
-    for f in reader.by_ref() {
-        frames += 1;
-        if let Some(s) = f.decode::<NavSolution>() {
-            if !s.is_marker() && !s.is_end() {
-                solutions.push(s);
-            }
-        } else if let Some(m) = f.decode::<ModeChange>()
+    // two passes, so memory does not grow with the run: the mode changes first (few), then
+    // the solutions streamed out in the order they were recorded (the strapdown's, in time)
+    let mut modes = Vec::new();
+    for f in LogReader::open(log)? {
+        if let Some(m) = f.decode::<ModeChange>()
             && !m.is_marker()
             && !m.is_end()
         {
             modes.push(convert::mode_from_msg(&m));
         }
     }
-    solutions.sort_by_key(|s| s.t_ns);
     modes.sort_by_key(|m| m.t_ns);
+    let mut reader = LogReader::open(log)?;
     let mut w = CsvWriter::<SolutionRow>::create(csv)?;
+    let (mut frames, mut rows, mut out_of_order) = (0u64, 0u64, 0u64);
     let mut mode_rows = [0u64; 4];
-    for s in &solutions {
+    let mut last_t: Option<i64> = None;
+    for f in reader.by_ref() {
+        frames += 1;
+        let Some(s) = f.decode::<NavSolution>() else { continue };
+        if s.is_marker() || s.is_end() {
+            continue;
+        }
+        // a row not after the last one (a restarted strapdown saying again what it said) is
+        // counted, not written: the file stays in time order
+        if last_t.is_some_and(|t| s.t_ns <= t) {
+            out_of_order += 1;
+            continue;
+        }
+        last_t = Some(s.t_ns);
         let i = modes.partition_point(|m| m.t_ns <= s.t_ns);
         let mode = if i == 0 { Mode::Startup } else { modes[i - 1].mode };
-        let row = strapnav_replay::solution_row(&convert::solution_from_msg(s, mode));
+        let row = strapnav_replay::solution_row(&convert::solution_from_msg(&s, mode));
         if let Some(k) = strapnav_io::Mode::ALL.iter().position(|m| *m == row.mode) {
             mode_rows[k] += 1;
         }
         w.write(&row)?;
+        rows += 1;
     }
     w.finish()?;
     Ok(ExportSummary {
         frames,
-        rows: solutions.len() as u64,
+        rows,
         mode_changes: modes.len() as u64,
         corrupt: reader.corrupt,
         truncated: reader.truncated,
-        last_t_s: solutions.last().map(|s| s.t_ns as f64 / 1e9),
+        out_of_order,
+        last_t_s: last_t.map(|t| t as f64 / 1e9),
         mode_rows,
     })
 }

@@ -163,6 +163,11 @@ impl<E> Merger<E> {
         self.streams[stream].watermark
     }
 
+    /// Events of the stream waiting in the merger.
+    pub fn queued(&self, stream: usize) -> usize {
+        self.streams[stream].queue.len()
+    }
+
     /// Whether the stream sent its END.
     pub fn ended(&self, stream: usize) -> bool {
         self.streams[stream].ended

@@ -36,7 +36,10 @@ pub fn main(what: &str, run: fn(&Args) -> anyhow::Result<()>) -> ExitCode {
         .with_ansi(std::io::stderr().is_terminal())
         .with_target(false)
         .init();
-    match run(&args) {
+    let result = run(&args);
+    // what a long run costs: bounded by design, whatever the dataset's length
+    tracing::info!("{}: peak memory {:.1} MiB", args.name, strapnav_bus::peak_rss_mib());
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("strapnav-{what} ({}): error: {e:#}", args.name);
