@@ -45,7 +45,16 @@ pub struct Monitor {
     bar: ProgressBar,
     began: Instant,
     fast: bool,
+    /// when the supervisor last said anything, whether it has ended, and whether its silence
+    /// has been reported
+    heard: Option<Instant>,
+    status_ended: bool,
+    silent: bool,
 }
+
+/// The supervisor says how the run goes every 250 ms: silence this long means it has stalled
+/// (its modes come late until it catches up; nobody else decides them).
+const SUPERVISOR_SILENT: Duration = Duration::from_secs(1);
 
 impl Monitor {
     /// Join the run's bus. `clock`: a live run (the start is announced once `drivers`
@@ -71,6 +80,9 @@ impl Monitor {
             bar: progress_bar(span_s),
             began: Instant::now(),
             fast,
+            heard: None,
+            status_ended: false,
+            silent: false,
         })
     }
 
@@ -101,11 +113,33 @@ impl Monitor {
             }
         }
         let mut latest = None;
-        self.status.drain(|s| {
+        let mut ended = false;
+        let n = self.status.drain(|s| {
+            ended |= s.is_end();
             if !s.is_marker() && !s.is_end() {
                 latest = Some(s);
             }
         })?;
+        self.status_ended |= ended;
+        if n > 0 {
+            if self.silent {
+                self.bar.suspend(|| tracing::warn!("the supervisor is back: the modes are decided again"));
+                self.silent = false;
+            }
+            self.heard = Some(Instant::now());
+        } else if !self.status_ended
+            && !self.silent
+            && let Some(at) = self.heard
+            && at.elapsed() >= SUPERVISOR_SILENT
+        {
+            self.bar.suspend(|| {
+                tracing::warn!(
+                    "the supervisor has said nothing for {:.1} s: stalled? (modes come late until it catches up)",
+                    at.elapsed().as_secs_f64()
+                )
+            });
+            self.silent = true;
+        }
         if let Some(s) = latest {
             let now = Instant::now();
             self.rate.push_back((now, s.t_ns as f64 / 1e9));

@@ -217,3 +217,55 @@ fn a_long_fast_replay_holds_no_more_memory_than_a_short_one() {
         );
     }
 }
+
+/// Stop `name` for 2 s of wall time (SIGSTOP, SIGCONT) 90 s into a ×4 live drive (what piles
+/// up meanwhile fits the subscribers' queues: 800 IMU samples); the run's output folder, its
+/// supervisor's log and the launcher's end.
+fn stall(tag: &str, name: &str) -> (PathBuf, String, strapnav_system_tests::Finished) {
+    let run = Run::start(tag, DRIVE, &["--speed", "4"]);
+    let seen = follow(&run.prefix, 9000);
+    assert!(seen > 85.0, "{name}: the consumer's last solution is at {seen} s");
+    let pid = process_named(&run.out, name).expect("the process runs"); // ok: test
+    signal(pid, libc::SIGSTOP);
+    // the probe: the process frozen for 2 s of wall time (8 s of event time at ×4)
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    signal(pid, libc::SIGCONT);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(done.status.success(), "{name}: a stopped and continued process failed the run:\n{}", done.stderr);
+    assert_clean(&out, &prefix);
+    let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
+    (out, log, done)
+}
+
+/// The largest horizontal error of a NAV row (m) and its time.
+fn worst_nav_error(out: &Path) -> (f64, f64) {
+    let input = strapnav_eval::EvalInput::load(&out.join("reference"), &out.join("solution.csv")).expect("input"); // ok: test
+    let (_, series) = strapnav_eval::evaluate(&input).expect("evaluation"); // ok: test
+    let mut worst = (0.0f64, 0.0f64);
+    for (k, e) in series.err_ned.iter().enumerate() {
+        let r = &input.solution[series.row[k]];
+        if r.mode == strapnav_io::Mode::Nav && e[0].hypot(e[1]) > worst.0 {
+            worst = (e[0].hypot(e[1]), r.t);
+        }
+    }
+    worst
+}
+
+#[test]
+fn a_stalled_strapdown_or_supervisor_is_said_and_the_run_recovers() {
+    for name in ["strapdown", "supervisor"] {
+        let (out, log, done) = stall(&format!("stall-{name}"), name);
+        if name == "strapdown" {
+            assert!(log.contains("strapdown stalled"), "the strapdown's stall was not declared:\n{log}");
+        } else {
+            // nobody decides modes in its place: the launcher says it has gone quiet
+            assert!(done.stderr.contains("the supervisor has said nothing for"), "{}", done.stderr);
+            assert!(done.stderr.contains("the supervisor is back"), "{}", done.stderr);
+        }
+        let rows = solution(&out.join("solution.csv"));
+        assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "{name}: NAV again at the end");
+        assert!(rows.windows(2).all(|w| w[1].t - w[0].t < 0.0105), "{name}: a gap in the solution");
+        let (worst, at) = worst_nav_error(&out);
+        assert!(worst < 10.0, "{name}: a NAV row {worst:.1} m off at t = {at:.2} s");
+    }
+}

@@ -77,8 +77,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             if fast && !out.has_credit(8) {
                 break;
             }
-            // live: event-time order as in replay, a silent source costing at most the budget
-            let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
+            // live: event-time order as in replay, a silent source costing at most the budget;
+            // but a measurement waits for the strapdown's state of its time however long (a
+            // stalled strapdown must not have fixes fused against a state from before them)
+            let next =
+                if fast { merger.pop() } else { merger.pop_live(LiveOrder::OrderedBehind(0), clock_ns(), budget_ns) };
             let Some((_, t, ev)) = next else { break };
             popped += 1;
             done_through = t;

@@ -25,6 +25,9 @@ enum Ev {
 /// streams to reach its time. Nothing is published then, so waiting costs no latency.
 const STARTUP_BUDGET_NS: u64 = 2_000_000_000;
 
+/// Live: an idle strapdown (no IMU sample) says it is alive this often (wall time).
+const IDLE_HEARTBEAT: Duration = Duration::from_millis(100);
+
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
@@ -51,6 +54,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut epoch = 0u64;
     let mut refused = 0u64;
     let mut heartbeat_sent = i64::MIN;
+    // live: the last state's time, and when this process last said anything (an idle
+    // strapdown heartbeats, so the supervisor tells a stalled strapdown from a silent IMU)
+    let mut last_state_t: Option<i64> = None;
+    let mut last_said = std::time::Instant::now();
     // IMU samples before the first solution (no position yet), and solutions published
     let (mut unpublished, mut published) = (0u64, 0u64);
 
@@ -168,6 +175,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                             }
                         }
                         ins_pub.send_quiet(convert::ins_to_msg(&state))?;
+                        last_state_t = Some(state.t_ns);
                         sent = true;
                         if epoch.is_multiple_of(16) {
                             sol_pub.notify()?;
@@ -190,6 +198,15 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     tracing::warn!("{}: input refused: {e}", args.name);
                 }
             }
+        }
+        if sent {
+            last_said = std::time::Instant::now();
+        } else if !fast
+            && let Some(t) = last_state_t
+            && last_said.elapsed() >= IDLE_HEARTBEAT
+        {
+            ins_pub.send(m::InsState::marker(t, 0, flags::HEARTBEAT))?;
+            last_said = std::time::Instant::now();
         }
         if sent {
             sol_pub.notify()?;

@@ -77,10 +77,14 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     inputs.extend(ekf.as_ref().map(|s| s.listener()));
     let mut listeners: Vec<_> = ack.as_deref().into_iter().collect();
     listeners.extend(&inputs);
+    // what was heard from the strapdown and the filter (any message: a heartbeat says alive)
+    let heard = std::cell::Cell::new((0usize, 0usize));
     let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
-        feed(ins.as_ref(), merger, 0, Ev::Ins)?;
+        let n_ins = feed(ins.as_ref(), merger, 0, Ev::Ins)?;
         feed(gps.as_ref(), merger, 1, Ev::Gps)?;
-        feed(ekf.as_ref(), merger, 2, Ev::Ekf)?;
+        let n_ekf = feed(ekf.as_ref(), merger, 2, Ev::Ekf)?;
+        let (a, b) = heard.get();
+        heard.set((a + n_ins, b + n_ekf));
         Ok(())
     };
     let mut outlets: [&mut dyn Outlet; 1] = [&mut mode_pub];
@@ -95,21 +99,21 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let has_gps = gps.is_some();
     // live: a stage silent while its inputs keep coming has stalled (a replay cannot stall)
     let mut liveness = (!fast).then(|| Liveness::new(spec.nav.supervisor.stall_s, spec.nav.ekf.correction_delay_s));
-    let mut heard = (i64::MIN, i64::MIN);
+
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), Some(STATUS_EVERY), || {
         drain(&mut merger)?;
         if let Some(l) = &mut liveness {
             let now = strapnav_bus::mono_ns();
-            let (ins_t, ekf_t) = (merger.watermark(0), merger.watermark(2));
-            if ins_t > heard.0 {
-                l.ins(now, ins_t);
+            let (n_ins, n_ekf) = heard.replace((0, 0));
+            // heard, and it has said how far it is (a heartbeat before any progress has not)
+            if n_ins > 0 && merger.watermark(0) > i64::MIN {
+                l.ins(now, merger.watermark(0));
             }
-            if ekf_t > heard.1 {
-                l.filter(now, ekf_t);
+            if n_ekf > 0 && merger.watermark(2) > i64::MIN {
+                l.filter(now, merger.watermark(2));
             }
-            heard = (ins_t, ekf_t);
             if merger.ended(0) {
                 l.ended(Stage::Strapdown);
             }

@@ -81,25 +81,27 @@ impl Liveness {
     pub fn check(&mut self, now_ns: i64) -> Vec<Change> {
         let mut out = Vec::new();
         let Some(ins) = self.ins else { return out };
-        let silent = |h: Heard| now_ns - h.wall_ns > self.bound_ns;
+        let silent = |h: Heard| now_ns.saturating_sub(h.wall_ns) > self.bound_ns;
         // the strapdown: its states stopped
         let sd = k(Stage::Strapdown);
         if !self.stalled[sd] && !self.ins_ended && silent(ins) {
             self.stalled[sd] = true;
-            out.push(Change::Stalled(Stage::Strapdown, ins.t_ns + 1));
+            out.push(Change::Stalled(Stage::Strapdown, ins.t_ns.saturating_add(1)));
         } else if self.stalled[sd] && !silent(ins) {
             self.stalled[sd] = false;
             out.push(Change::Resumed(Stage::Strapdown, ins.t_ns));
         }
         // the filter: silent while the strapdown has states it has not done
         let f = k(Stage::Filter);
+        // (times are i64::MIN before a stream has said where it is: saturating arithmetic)
         if let Some(filter) = self.filter {
-            let behind = ins.t_ns - filter.t_ns > self.delay_ns;
+            let lag = ins.t_ns.saturating_sub(filter.t_ns);
+            let behind = lag > self.delay_ns;
             if !self.stalled[f] && !self.filter_ended && silent(filter) && !silent(ins) && behind {
                 self.stalled[f] = true;
                 // the first rows that lack a correction they should have had
-                out.push(Change::Stalled(Stage::Filter, (filter.t_ns + self.delay_ns).min(ins.t_ns)));
-            } else if self.stalled[f] && !silent(filter) && ins.t_ns - filter.t_ns <= 2 * self.delay_ns {
+                out.push(Change::Stalled(Stage::Filter, filter.t_ns.saturating_add(self.delay_ns).min(ins.t_ns)));
+            } else if self.stalled[f] && !silent(filter) && lag <= self.delay_ns.saturating_mul(2) {
                 self.stalled[f] = false;
                 out.push(Change::Resumed(Stage::Filter, ins.t_ns));
             }
@@ -154,5 +156,15 @@ mod tests {
         l.ended(Stage::Strapdown);
         l.ended(Stage::Filter);
         assert!(l.check(10_000 * MS).is_empty());
+    }
+
+    #[test]
+    fn streams_that_have_not_said_where_they_are_do_not_overflow() {
+        let mut l = Liveness::new(0.5, 0.05);
+        l.ins(0, i64::MAX);
+        l.filter(0, i64::MIN);
+        assert!(l.check(i64::MAX).iter().all(|c| matches!(c, Change::Stalled(..))));
+        l.ins(i64::MAX, i64::MIN);
+        let _ = l.check(i64::MIN);
     }
 }

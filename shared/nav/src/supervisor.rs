@@ -157,6 +157,12 @@ impl Supervisor {
     /// silence left wrong) until [`on_resumed`](Self::on_resumed). A fault already declared
     /// stays the one reported.
     pub fn on_stalled(&mut self, t_ns: i64, stage: Stage) {
+        // the IMU's silence, seen in event time first, was the strapdown's: say so
+        if stage == Stage::Strapdown && self.fault == Some(Fault::ImuStale) {
+            self.fault = Some(Fault::Stalled(stage));
+            self.set(t_ns, Mode::Fault, Reason::StrapdownStalled);
+            return;
+        }
         if self.fault.is_none() && self.mode != Mode::Startup {
             let reason = match stage {
                 Stage::Strapdown => Reason::StrapdownStalled,

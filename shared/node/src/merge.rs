@@ -24,6 +24,10 @@ pub enum LiveOrder {
     Lead(usize),
     /// Event-time order as in replay (every stream reached t), within the budget.
     Ordered,
+    /// As [`Ordered`](LiveOrder::Ordered), but the budget never takes an event past the
+    /// stream's reach: a measurement waits for the state of its time however long (a filter
+    /// cannot fuse a fix against a state from before it).
+    OrderedBehind(usize),
 }
 
 /// Merges `n` FIFO streams; stream index = priority at equal time (lower first).
@@ -133,6 +137,11 @@ impl<E> Merger<E> {
                 let (t, k) = self.head()?;
                 (t <= self.low_watermark().max(expired)).then_some(k)?
             }
+            LiveOrder::OrderedBehind(lead) => {
+                let (t, k) = self.head()?;
+                let reach = if Self::waits_for(&self.streams[lead]) { self.streams[lead].watermark } else { i64::MAX };
+                (t <= self.low_watermark().max(expired.min(reach))).then_some(k)?
+            }
             LiveOrder::Lead(lead) => {
                 let lead_reached =
                     if Self::waits_for(&self.streams[lead]) { self.streams[lead].watermark } else { i64::MAX };
@@ -235,6 +244,27 @@ mod tests {
         m.push_at(1, 18, "gps@18", 120);
         assert_eq!(m.pop_live(LiveOrder::Ordered, 120, 100), Some((1, 18, "gps@18")));
         assert!(m.pop_live(LiveOrder::Ordered, 120, 100).is_none());
+    }
+
+    #[test]
+    fn live_ordered_behind_a_lead_never_takes_a_measurement_past_the_lead() {
+        let mut m = Merger::new(2);
+        m.push_at(0, 10, "ins@10", 0);
+        m.push_at(1, 15, "gps@15", 0);
+        m.push_at(1, 25, "gps@25", 0);
+        // GPS reached 25, the states 10: ins@10 goes; gps@15 waits for the states however long
+        assert_eq!(m.pop_live(LiveOrder::OrderedBehind(0), 0, 100), Some((0, 10, "ins@10")));
+        assert!(m.pop_live(LiveOrder::OrderedBehind(0), 10_000, 100).is_none(), "the states are silent");
+        m.push_at(0, 20, "ins@20", 10_000);
+        assert_eq!(m.pop_live(LiveOrder::OrderedBehind(0), 10_000, 100), Some((1, 15, "gps@15")));
+        assert_eq!(m.pop_live(LiveOrder::OrderedBehind(0), 10_000, 100), Some((0, 20, "ins@20")));
+        assert!(m.pop_live(LiveOrder::OrderedBehind(0), 20_000, 100).is_none());
+        // a silent measurement stream still costs the states at most the budget
+        m.push_at(0, 30, "ins@30", 20_000);
+        m.push_at(0, 40, "ins@40", 20_000);
+        assert_eq!(m.pop_live(LiveOrder::OrderedBehind(0), 20_000, 100), Some((1, 25, "gps@25")));
+        assert!(m.pop_live(LiveOrder::OrderedBehind(0), 20_050, 100).is_none(), "GPS may still send before 30");
+        assert_eq!(m.pop_live(LiveOrder::OrderedBehind(0), 20_100, 100), Some((0, 30, "ins@30")));
     }
 
     proptest! {

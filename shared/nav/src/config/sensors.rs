@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 pub struct ImuConfig {
     /// Nominal rate (Hz): the first interval's length and the stale/gap thresholds.
     pub rate_hz: f64,
-    /// An interval longer than this (s) is a gap: integrated with the nominal length, counted.
+    /// An interval longer than this (s) is a gap: the missing samples are bridged with the last
+    /// one held (up to 2 s), counted.
     pub max_gap_s: f64,
     /// Deterministic calibration applied first (paper sec. 1): bias, scale factor.
     pub gyro_bias_rad_s: [f64; 3],

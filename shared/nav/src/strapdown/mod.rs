@@ -24,6 +24,8 @@ pub struct StrapdownStats {
     pub imu_samples: u64,
     pub refused: u64,
     pub gaps: u64,
+    /// IMU time bridged over gaps with the last sample held (s).
+    pub bridged_s: f64,
     pub align_restarts: u64,
     /// Alignments cut short (after the minimum time) because the vehicle drove off.
     pub alignments_ended_by_motion: u64,
@@ -38,6 +40,11 @@ pub struct StrapdownStats {
 
 /// Samples over which the IMU rate is checked against `imu.rate_hz`.
 const RATE_CHECK_SAMPLES: u64 = 200;
+
+/// The longest IMU gap mechanized with the last sample held (s): over a short gap the
+/// vehicle's motion goes on much as it was; over a longer one (a turn that ended, a stop) the
+/// held sample would invent motion, so the rest is only counted.
+pub const MAX_BRIDGE_S: f64 = 2.0;
 
 /// Deterministic sensor corrections from calibration (paper sec. 1).
 #[derive(Debug, Clone, Copy)]
@@ -255,6 +262,9 @@ impl Strapdown {
         };
         if dt > self.cfg.imu.max_gap_s {
             self.stats.gaps += 1;
+            // the samples that never came: the last one held (the vehicle goes on moving), then
+            // this one over the nominal interval
+            self.bridge(dt - self.nominal_dt, s.t_ns);
             dt = self.nominal_dt;
         }
         self.last_t_ns = Some(s.t_ns);
@@ -305,6 +315,28 @@ impl Strapdown {
             self.pending.retain(|o| o.t_ns >= t_ns);
         }
         Ok(self.state(t_ns))
+    }
+
+    /// Mechanize `missing_s` of IMU samples that never arrived (a gap) with the last corrected
+    /// sample held, in steps of the nominal interval, up to [`MAX_BRIDGE_S`]; beyond that the
+    /// motion is unknown and only counted. The filter's covariance grows over the gap by itself
+    /// (it predicts over event time), so what the guess costs shows in the σ.
+    fn bridge(&mut self, missing_s: f64, t_ns: i64) {
+        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        if !mechanizing || !(missing_s > 0.0) {
+            return;
+        }
+        let span = missing_s.min(MAX_BRIDGE_S);
+        let steps = (span / self.nominal_dt).ceil().max(1.0);
+        let h = span / steps;
+        let (f_b, w_b) = (self.last_f_b, self.last_w_b);
+        for _ in 0..steps as u64 {
+            let forcing = self.forcing(t_ns, &f_b, &w_b, h);
+            if let Some(m) = &mut self.mech {
+                m.step(&Increment { dtheta: w_b * h, dv: f_b * h, dt: h }, &forcing);
+            }
+        }
+        self.stats.bridged_s += span;
     }
 
     /// The paper's loops (nothing for the closed-loop filter).
