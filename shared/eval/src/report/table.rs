@@ -130,7 +130,7 @@ impl Report {
             m.outage,
             m.fault
         );
-        let _ = writeln!(s, "{:<46} {:>22} {:>15} {:>19}  {}", "metric", "strapnav", "paper", "target", "verdict");
+        let _ = writeln!(s, "{:<46} {:>22} {:>15} {:>19}  verdict", "metric", "strapnav", "paper", "target");
         let figures = self.figures();
         let (mut passed, mut failed, mut no_data) = (0, 0, 0);
         for row in &ROWS {

@@ -323,7 +323,7 @@ impl Strapdown {
     /// (it predicts over event time), so what the guess costs shows in the σ.
     fn bridge(&mut self, missing_s: f64, t_ns: i64) {
         let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
-        if !mechanizing || !(missing_s > 0.0) {
+        if !mechanizing || missing_s.is_nan() || missing_s <= 0.0 {
             return;
         }
         let span = missing_s.min(MAX_BRIDGE_S);
