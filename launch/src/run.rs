@@ -216,8 +216,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         timing: Timing {
             fast: o.fast,
             speed: o.speed,
-            watermark_budget_ms: 200.0,
-            heartbeat_s: 0.1,
+            watermark_budget_ms: strapnav_node::run::WATERMARK_BUDGET_MS,
+            heartbeat_s: strapnav_node::run::HEARTBEAT_S,
             // live: the IMU's first sample is due when the launcher starts the clock (sys/start)
             origin_ns: if o.fast { 0 } else { first_imu_ns },
             // given on sys/start once every driver is connected

@@ -152,8 +152,8 @@ fn echo_waits_for_a_topic_that_appears_later_and_says_so() {
         timing: strapnav_node::run::Timing {
             fast: false,
             speed: 1.0,
-            watermark_budget_ms: 200.0,
-            heartbeat_s: 0.1,
+            watermark_budget_ms: strapnav_node::run::WATERMARK_BUDGET_MS,
+            heartbeat_s: strapnav_node::run::HEARTBEAT_S,
             epoch_mono_ns: 0,
             origin_ns: 0,
             trace: false,

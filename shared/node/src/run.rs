@@ -111,6 +111,15 @@ pub struct BusSection {
     pub lossless: bool,
 }
 
+/// Live: how long an input waits for the other streams to reach its time, by default (ms of
+/// wall time): long enough to ride out a loaded machine's scheduling jitter; it costs latency
+/// only while a stream is silent.
+pub const WATERMARK_BUDGET_MS: f64 = 200.0;
+
+/// Live: how often a driver with nothing to send says how far it is, by default (s of event
+/// time): ten times a second keeps every consumer's watermark within 0.1 s of the present.
+pub const HEARTBEAT_S: f64 = 0.1;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
