@@ -131,39 +131,16 @@ fn a_run_touches_only_what_it_owns_and_refuses_what_a_live_run_holds() {
 
 #[test]
 fn a_stalled_filter_makes_the_solution_fault_not_nav_and_navigation_recovers() {
-    let run = Run::start("stall-ekf", DRIVE, &["--speed", "10"]);
-    // 90 s of event time in: navigating (the drive aligns for 60 s)
-    let seen = follow(&run.prefix, 9000);
-    assert!(seen > 85.0, "the consumer's last solution is at {seen} s");
-    let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
-    signal(ekf, libc::SIGSTOP);
-    // the probe: the filter frozen for 2 s of wall time (20 s of event time at ×10)
-    std::thread::sleep(std::time::Duration::from_secs(2));
-    signal(ekf, libc::SIGCONT);
-    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
-    assert!(done.status.success(), "a stopped and continued filter failed the run:\n{}", done.stderr);
-    assert_clean(&out, &prefix);
-    let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
+    let (out, log, _) = stall("stall-ekf", "ekf", "10");
     assert!(log.contains("filter stalled"), "the stall was not declared:\n{log}");
     assert!(log.contains("filter corrections flow again"), "the recovery was not declared:\n{log}");
-
-    let reference = out.join("reference");
-    let input = strapnav_eval::EvalInput::load(&reference, &out.join("solution.csv")).expect("evaluation input"); // ok: test
-    let (_, series) = strapnav_eval::evaluate(&input).expect("evaluation"); // ok: test
-    let rows = &input.solution;
+    let rows = solution(&out.join("solution.csv"));
     let fault: Vec<f64> = rows.iter().filter(|r| r.mode == strapnav_io::Mode::Fault).map(|r| r.t).collect();
     let (from, to) = (fault.first().copied().unwrap_or(0.0), fault.last().copied().unwrap_or(0.0));
     assert!(fault.len() > 100 && from > 85.0, "FAULT rows {} from {from} to {to} s", fault.len());
     // no NAV row is far off: what the stall left wrong was FAULT
-    let mut worst = (0.0f64, 0.0f64);
-    for (k, e) in series.err_ned.iter().enumerate() {
-        let r = &rows[series.row[k]];
-        let h = e[0].hypot(e[1]);
-        if r.mode == strapnav_io::Mode::Nav && h > worst.0 {
-            worst = (h, r.t);
-        }
-    }
-    assert!(worst.0 < 10.0, "a NAV row {:.1} m off at t = {:.2} s (FAULT {from}–{to} s)", worst.0, worst.1);
+    let (worst, at) = worst_nav_error(&out);
+    assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s (FAULT {from}–{to} s)");
     assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
 }
 
@@ -219,16 +196,15 @@ fn a_long_fast_replay_holds_no_more_memory_than_a_short_one() {
     }
 }
 
-/// Stop `name` for 2 s of wall time (SIGSTOP, SIGCONT) 90 s into a ×4 live drive (what piles
-/// up meanwhile fits the subscribers' queues: 800 IMU samples); the run's output folder, its
-/// supervisor's log and the launcher's end.
-fn stall(tag: &str, name: &str) -> (PathBuf, String, strapnav_system_tests::Finished) {
-    let run = Run::start(tag, DRIVE, &["--speed", "4"]);
+/// Stop `name` for 2 s of wall time (SIGSTOP, SIGCONT) 90 s into a live drive at `speed`;
+/// the run's output folder, its supervisor's log and the launcher's end.
+fn stall(tag: &str, name: &str, speed: &str) -> (PathBuf, String, strapnav_system_tests::Finished) {
+    let run = Run::start(tag, DRIVE, &["--speed", speed]);
     let seen = follow(&run.prefix, 9000);
     assert!(seen > 85.0, "{name}: the consumer's last solution is at {seen} s");
     let pid = process_named(&run.out, name).expect("the process runs"); // ok: test
     signal(pid, libc::SIGSTOP);
-    // the probe: the process frozen for 2 s of wall time (8 s of event time at ×4)
+    // the probe: the process frozen for 2 s of wall time
     std::thread::sleep(std::time::Duration::from_secs(2));
     signal(pid, libc::SIGCONT);
     let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
@@ -255,7 +231,8 @@ fn worst_nav_error(out: &Path) -> (f64, f64) {
 #[test]
 fn a_stalled_strapdown_or_supervisor_is_said_and_the_run_recovers() {
     for name in ["strapdown", "supervisor"] {
-        let (out, log, done) = stall(&format!("stall-{name}"), name);
+        // ×4: what piles up meanwhile fits the subscribers' queues (800 IMU samples)
+        let (out, log, done) = stall(&format!("stall-{name}"), name, "4");
         if name == "strapdown" {
             assert!(log.contains("strapdown stalled"), "the strapdown's stall was not declared:\n{log}");
         } else {

@@ -112,13 +112,18 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
     let before = nodes();
     let mut child = echo(&run.out, &["ins"]).stdout(Stdio::piped()).spawn().expect("echo"); // ok: test
     let mut first = String::new();
-    BufReader::new(child.stdout.take().expect("piped")).read_line(&mut first).expect("a line"); // ok: test
+    // the reader lives until echo has exited: a closed pipe would end it first (quietly, 0)
+    let mut reader = BufReader::new(child.stdout.take().expect("piped")); // ok: test
+    reader.read_line(&mut first).expect("a line"); // ok: test
     assert!(nodes() > before, "echo's node is on the bus");
     // SAFETY: kill(2) with a valid signal on the echo this test started
     unsafe {
         libc::kill(child.id() as i32, libc::SIGINT);
     }
+    // keep draining what it prints meanwhile, so it is never blocked on a full pipe
+    let drained = std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
     let status = child.wait().expect("echo is reaped"); // ok: test
+    let _ = drained.join();
     assert_eq!(status.code(), Some(130), "{status:?}");
     assert_eq!(nodes(), before, "echo left its node behind");
 
