@@ -29,7 +29,8 @@ fn prefix_lock_path(prefix: &str) -> PathBuf {
 /// A held lock file: released (and removed) when dropped.
 #[derive(Debug)]
 pub struct Lock {
-    file: File,
+    /// held open: the flock lives as long as this descriptor
+    _file: File,
     path: PathBuf,
 }
 
@@ -37,7 +38,6 @@ impl Drop for Lock {
     fn drop(&mut self) {
         // still ours while the flock is held: remove it, then close (which releases it)
         let _ = std::fs::remove_file(&self.path);
-        let _ = self.file.flush();
     }
 }
 
@@ -64,7 +64,7 @@ fn try_lock(path: &Path, about: &str) -> std::io::Result<Result<Lock, String>> {
         let mut file = file;
         file.set_len(0)?;
         writeln!(file, "{about}")?;
-        return Ok(Ok(Lock { file, path: path.to_path_buf() }));
+        return Ok(Ok(Lock { _file: file, path: path.to_path_buf() }));
     }
 }
 

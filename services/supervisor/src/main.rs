@@ -52,6 +52,19 @@ fn status(sup: &Supervisor, t_ns: i64, has_gps: bool) -> m::RunStatus {
     }
 }
 
+/// Log and publish the mode machine's transitions since the last call.
+fn publish_changes(
+    sup: &mut Supervisor,
+    mode_pub: &mut Pub<m::ModeChange>,
+    name: &str,
+) -> Result<(), strapnav_bus::BusError> {
+    for c in sup.take_changes() {
+        tracing::info!("{name}: {:?} at {:.2} s: {}", c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
+        mode_pub.send(convert::mode_to_msg(&c))?;
+    }
+    Ok(())
+}
+
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let bus = Bus::open(&spec.bus_config(), &args.name)?;
@@ -136,10 +149,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     }
                 }
             }
-            for c in sup.take_changes() {
-                tracing::info!("{}: {:?} at {:.2} s: {}", args.name, c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
-                mode_pub.send(convert::mode_to_msg(&c))?;
-            }
+            publish_changes(&mut sup, &mut mode_pub, &args.name)?;
         }
         // a process that subscribes to the mode or health late learns the last one at once
         mode_pub.serve_late_joiners()?;
@@ -168,10 +178,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     }
                 }
             }
-            for c in sup.take_changes() {
-                tracing::info!("{}: {:?} at {:.2} s: {}", args.name, c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
-                mode_pub.send(convert::mode_to_msg(&c))?;
-            }
+            publish_changes(&mut sup, &mut mode_pub, &args.name)?;
         }
         if last_status.is_none_or(|at| at.elapsed() >= STATUS_EVERY) && last_t > i64::MIN {
             last_status = Some(std::time::Instant::now());
