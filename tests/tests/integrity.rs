@@ -135,9 +135,17 @@ fn a_stalled_filter_makes_the_solution_fault_not_nav_and_navigation_recovers() {
     assert!(log.contains("filter stalled"), "the stall was not declared:\n{log}");
     assert!(log.contains("filter corrections flow again"), "the recovery was not declared:\n{log}");
     let rows = solution(&out.join("solution.csv"));
-    let fault: Vec<f64> = rows.iter().filter(|r| r.mode == strapnav_io::Mode::Fault).map(|r| r.t).collect();
-    let (from, to) = (fault.first().copied().unwrap_or(0.0), fault.last().copied().unwrap_or(0.0));
+    let fault: Vec<&strapnav_io::SolutionRow> = rows.iter().filter(|r| r.mode == strapnav_io::Mode::Fault).collect();
+    let (from, to) = (fault.first().map_or(0.0, |r| r.t), fault.last().map_or(0.0, |r| r.t));
     assert!(fault.len() > 100 && from > 85.0, "FAULT rows {} from {from} to {to} s", fault.len());
+    // uncorrected, the σ it publishes keeps growing, and bounds the error it had
+    let sigma = |r: &strapnav_io::SolutionRow| r.std_ned_m[0].unwrap_or(f64::NAN);
+    let first = fault.first().map_or(f64::NAN, |r| sigma(r));
+    let most = fault.iter().map(|r| sigma(r)).fold(f64::NAN, f64::max);
+    assert!(most > 2.0 * first, "the north σ went from {first} to at most {most} m over {from}–{to} s of FAULT");
+    for (t, err, s) in horizontal_errors(&out, strapnav_io::Mode::Fault) {
+        assert!(err <= 3.0 * s, "a FAULT row {err:.1} m off with σ {s:.1} m at t = {t:.2} s");
+    }
     // no NAV row is far off: what the stall left wrong was FAULT
     let (worst, at) = worst_nav_error(&out);
     assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s (FAULT {from}–{to} s)");
@@ -212,6 +220,22 @@ fn stall(tag: &str, name: &str, speed: &str) -> (PathBuf, String, strapnav_syste
     assert_clean(&out, &prefix);
     let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
     (out, log, done)
+}
+
+/// Each row of `mode`: its time, horizontal error (m) and horizontal 1-σ (m, the root sum of
+/// the north and east σ).
+fn horizontal_errors(out: &Path, mode: strapnav_io::Mode) -> Vec<(f64, f64, f64)> {
+    let input = strapnav_eval::EvalInput::load(&out.join("reference"), &out.join("solution.csv")).expect("input"); // ok: test
+    let (_, series) = strapnav_eval::evaluate(&input).expect("evaluation"); // ok: test
+    let mut v = Vec::new();
+    for (k, e) in series.err_ned.iter().enumerate() {
+        let r = &input.solution[series.row[k]];
+        if r.mode == mode {
+            let s = r.std_ned_m[0].unwrap_or(0.0).hypot(r.std_ned_m[1].unwrap_or(0.0));
+            v.push((r.t, e[0].hypot(e[1]), s));
+        }
+    }
+    v
 }
 
 /// The largest horizontal error of a NAV row (m) and its time.

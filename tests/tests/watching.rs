@@ -78,7 +78,7 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
         ("strapnav/baro/sample", "strapnav::BaroSample::v1"),
         ("strapnav/mag/sample", "strapnav::MagSample::v1"),
         ("strapnav/ins/state", "strapnav::InsState::v1"),
-        ("strapnav/ekf/output", "strapnav::EkfOutput::v1"),
+        ("strapnav/ekf/output", "strapnav::EkfOutput::v2"),
         ("strapnav/nav/solution", "strapnav::NavSolution::v2"),
         ("strapnav/nav/mode", "strapnav::ModeChange::v1"),
         ("strapnav/sys/health", "strapnav::Health::v1"),

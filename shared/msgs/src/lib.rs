@@ -79,8 +79,9 @@ pub mod reason {
     pub const FILTER_RESUMED: u32 = 13;
     pub const STRAPDOWN_STALLED: u32 = 14;
     pub const STRAPDOWN_RESUMED: u32 = 15;
+    pub const FILTER_CORRECTED: u32 = 16;
     /// Each code's name, indexed by the code.
-    pub const NAMES: [&str; 16] = [
+    pub const NAMES: [&str; 17] = [
         "ALIGNMENT_STARTED",
         "ALIGNMENT_RESTARTED",
         "ALIGNED",
@@ -97,6 +98,7 @@ pub mod reason {
         "FILTER_RESUMED",
         "STRAPDOWN_STALLED",
         "STRAPDOWN_RESUMED",
+        "FILTER_CORRECTED",
     ];
 }
 
@@ -295,7 +297,7 @@ message!(InsState, topics::INS);
 /// The filter's output (filter → strapdown, supervisor): a correction applied at the first
 /// epoch ≥ t + D, the solution's 1-σ, and the filter's progress.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("strapnav::EkfOutput::v1")]
+#[type_name("strapnav::EkfOutput::v2")]
 #[repr(C)]
 pub struct EkfOutput {
     pub t_ns: i64,
@@ -316,6 +318,10 @@ pub struct EkfOutput {
     pub std_pos_ned_m: [f64; 3],
     pub std_vel_ned_m_s: [f64; 3],
     pub std_att_rad: [f64; 3],
+    /// 1-σ of the gyro and accelerometer bias estimates (rad/s, m/s²): how fast the solution's
+    /// errors grow while the filter's outputs are late. (v2 added them.)
+    pub std_gyro_bias_rad_s: [f64; 3],
+    pub std_accel_bias_m_s2: [f64; 3],
 }
 message!(EkfOutput, topics::EKF);
 

@@ -52,7 +52,9 @@ fn rust_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
             output_offset,
             std_pos_ned_m,
             std_vel_ned_m_s,
-            std_att_rad
+            std_att_rad,
+            std_gyro_bias_rad_s,
+            std_accel_bias_m_s2
         }),
         layout!(NavSolution {
             t_ns,

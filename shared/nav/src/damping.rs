@@ -95,3 +95,50 @@ impl GyroDamping {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanization::{Increment, Mechanization, NavState};
+    use strapnav_earth::{Geodetic, earth_rate_ned, normal_gravity, radii};
+
+    #[test]
+    fn the_horizontal_loops_push_against_the_velocity_error_and_turn_the_frame_like_a_transport_rate() {
+        let cfg = PaperConfig::default();
+        let r = 6.4e6;
+        let f = horizontal(&cfg, &Vector3::new(1.0, -2.0, 0.5), r);
+        assert_eq!(f.accel_ned, Vector3::new(-cfg.k1n, 2.0 * cfg.k1e, 0.0), "K1 against δv; vertical left alone");
+        assert_eq!(f.climb_m_s, 0.0);
+        // the transport rate of an extra velocity K2·δv is [vE/R, −vN/R, ·]; the loop takes it off
+        let extra = Vector3::new(cfg.k2e * -2.0 / r, -cfg.k2n * 1.0 / r, 0.0);
+        assert_eq!(f.tilt_rate_ned, -extra);
+        // no error, no forcing
+        assert_eq!(horizontal(&cfg, &Vector3::zeros(), r), Forcing::default());
+    }
+
+    #[test]
+    fn the_horizontal_loop_damps_a_velocity_error_of_a_parked_ins_as_k1_says() {
+        // parked, error-free sensors, a 1 m/s north velocity error; the reference (GPS) says 0
+        let cfg = PaperConfig::default();
+        let pos = Geodetic::from_degrees(44.8, 20.45, 150.0);
+        let q = nalgebra::UnitQuaternion::identity();
+        let dt = 0.01;
+        let w_b = earth_rate_ned(pos.lat_rad);
+        let f_b = Vector3::new(0.0, 0.0, -normal_gravity(pos.lat_rad, pos.h_m));
+        let inc = Increment { dtheta: w_b * dt, dv: f_b * dt, dt };
+        let mut free = Mechanization::new(NavState { pos, vel_ned: Vector3::new(1.0, 0.0, 0.0), q_bn: q });
+        let mut damped = free.clone();
+        let (r_m, r_n) = radii(pos.lat_rad);
+        let radius = (r_m * r_n).sqrt() + pos.h_m;
+        let seconds = 10.0;
+        for _ in 0..(seconds / dt) as usize {
+            free.step(&inc, &Forcing::default());
+            let dv = damped.state.vel_ned;
+            damped.step(&inc, &horizontal(&cfg, &dv, radius));
+        }
+        let expected = (-cfg.k1n * seconds).exp();
+        let got = damped.state.vel_ned.x;
+        assert!((got - expected).abs() < 0.02, "north velocity error {got} m/s after {seconds} s, K1 says {expected}");
+        assert!(free.state.vel_ned.x > 0.95, "undamped it stays (Schuler: 84 min): {}", free.state.vel_ned.x);
+    }
+}

@@ -21,6 +21,7 @@ pub mod mag_aiding;
 pub mod mechanization;
 pub mod messages;
 pub mod pipeline;
+pub mod stale;
 pub mod stationary;
 pub mod strapdown;
 pub mod supervisor;

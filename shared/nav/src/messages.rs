@@ -93,7 +93,7 @@ impl InsCorrection {
 
 /// The filter's output at one epoch: a correction (the control signal u) to apply after the
 /// delay D, the estimate for the output (paper profile), and the 1-σ of the navigation errors.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EkfOutput {
     pub t_ns: i64,
     pub seq: u64,
@@ -106,6 +106,9 @@ pub struct EkfOutput {
     pub std_pos_ned: Vector3<f64>,
     pub std_vel_ned: Vector3<f64>,
     pub std_att: Vector3<f64>,
+    /// 1-σ of the gyro (rad/s) and accelerometer (m/s²) bias estimates.
+    pub std_gyro_bias: Vector3<f64>,
+    pub std_accel_bias: Vector3<f64>,
     /// The GPS fix of this epoch was rejected by its innovation gate.
     pub gps_rejected: bool,
     /// A GPS fix was fused at this epoch.
@@ -142,12 +145,15 @@ pub enum Reason {
     /// The filter process stopped making progress (its outputs and heartbeats stopped while
     /// the strapdown's states kept coming): the solution is uncorrected.
     FilterStalled,
-    /// The filter's progress is back within the correction delay of the strapdown's states.
+    /// The filter's progress is back within the correction delay of the strapdown's states;
+    /// OUTAGE (its prediction) until it fuses a fix.
     FilterResumed,
     /// The strapdown's states stopped (the strapdown process, or the IMU before it).
     StrapdownStalled,
     /// The strapdown's states flow again.
     StrapdownResumed,
+    /// The filter, back from a stall, fused its first GPS fix: NAV again.
+    FilterCorrected,
 }
 
 impl Reason {
@@ -166,9 +172,10 @@ impl Reason {
             Reason::ImuRecovered => "IMU back",
             Reason::FilterDiverged => "filter diverged",
             Reason::FilterStalled => "filter stalled: the solution is uncorrected",
-            Reason::FilterResumed => "filter corrections flow again",
+            Reason::FilterResumed => "filter running again: predicting until it fuses a fix",
             Reason::StrapdownStalled => "strapdown stalled: no navigation states",
             Reason::StrapdownResumed => "strapdown states flow again",
+            Reason::FilterCorrected => "filter corrections flow again",
         }
     }
 }

@@ -7,6 +7,7 @@
 use crate::config::{ConfigError, NavConfig};
 use crate::ekf::{Ekf, EkfStats};
 use crate::messages::{InsPhase, InsState, Mode, ModeChange};
+use crate::stale::{self, Sigmas};
 use crate::strapdown::{Strapdown, StrapdownStats};
 use crate::supervisor::Supervisor;
 use crate::types::{BaroSample, GpsFix, ImuSample, InputError, MagSample};
@@ -90,15 +91,22 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
         None => (s.pos, s.vel_ned, s.q_bn),
     };
     let navigating = matches!(s.phase, InsPhase::Fine | InsPhase::Navigating);
+    // an output later than the filter's cadence (a stalled filter, live): the solution is
+    // uncorrected inertial navigation since, and its σ grows as such (see [`crate::stale`])
+    let sigma = out.filter(|_| navigating).map(|o| {
+        let last = Sigmas::of(o);
+        let late_ns = s.t_ns.saturating_sub(o.t_ns).saturating_sub(stale::allowed_age_ns(strapdown.config()));
+        stale::grown(&last, crate::time::dt_s(0, late_ns), strapdown.config())
+    });
     Some(Solution {
         t_ns: s.t_ns,
         pos,
         vel_ned: vel,
         q_bn: q,
         mode: Mode::Align,
-        std_pos_ned: out.filter(|_| navigating).map(|o| o.std_pos_ned),
-        std_vel_ned: out.filter(|_| navigating).map(|o| o.std_vel_ned),
-        std_att_ned: out.filter(|_| navigating).map(|o| o.std_att),
+        std_pos_ned: sigma.map(|g| g.pos_ned),
+        std_vel_ned: sigma.map(|g| g.vel_ned),
+        std_att_ned: sigma.map(|g| g.att),
     })
 }
 

@@ -27,6 +27,11 @@ pub struct Supervisor {
     changes: Vec<ModeChange>,
     /// a valid fix has been seen (even one too inaccurate to use)
     seen_gps: bool,
+    /// the filter came back from a stall and has not fused a fix since: the solution is its
+    /// prediction, so OUTAGE until it has (a good fix alone does not make NAV then)
+    awaiting_fusion: bool,
+    /// event time of the last filter output that fused a fix
+    last_fused_ns: Option<i64>,
 }
 
 /// A stage of the navigation whose liveness the supervisor watches.
@@ -77,6 +82,8 @@ impl Supervisor {
             last_change_ns: i64::MIN,
             changes: Vec::new(),
             seen_gps: false,
+            awaiting_fusion: false,
+            last_fused_ns: None,
         }
     }
 
@@ -145,7 +152,7 @@ impl Supervisor {
     /// Leave a fault for the mode it interrupted (NAV or OUTAGE as the GPS now is).
     fn leave_fault(&mut self, t_ns: i64, reason: Reason) {
         let back = match self.before_fault.take().unwrap_or(Mode::Align) {
-            Mode::Nav | Mode::Outage if self.gps_good(t_ns) => Mode::Nav,
+            Mode::Nav | Mode::Outage if self.gps_good(t_ns) && !self.awaiting_fusion => Mode::Nav,
             Mode::Nav | Mode::Outage => Mode::Outage,
             m => m,
         };
@@ -172,14 +179,34 @@ impl Supervisor {
         }
     }
 
-    /// Live: `stage` has caught up at `t_ns`.
+    /// Live: `stage` has caught up at `t_ns`. A filter back from a stall that has not fused a
+    /// fix within the GPS timeout before `t_ns` (what it missed while stopped may have been lost
+    /// on the way) has corrected nothing yet: OUTAGE, its prediction, until its first fused fix
+    /// makes NAV. (Its catching up may have fused fixes already: their outputs can arrive
+    /// before the supervisor sees it caught up.)
     pub fn on_resumed(&mut self, t_ns: i64, stage: Stage) {
         if self.fault == Some(Fault::Stalled(stage)) {
-            let reason = match stage {
-                Stage::Strapdown => Reason::StrapdownResumed,
-                Stage::Filter => Reason::FilterResumed,
-            };
-            self.leave_fault(t_ns, reason);
+            match stage {
+                Stage::Strapdown => self.leave_fault(t_ns, Reason::StrapdownResumed),
+                Stage::Filter => {
+                    let navigating = matches!(self.before_fault, Some(Mode::Nav | Mode::Outage));
+                    let fused = self.last_fused_ns.is_some_and(|f| t_ns - f < self.timeout_ns);
+                    if navigating && fused {
+                        self.leave_fault(t_ns, Reason::FilterCorrected);
+                        return;
+                    }
+                    self.leave_fault(t_ns, Reason::FilterResumed);
+                    if navigating {
+                        self.awaiting_fusion = true;
+                        if self.mode == Mode::Nav {
+                            self.mode = Mode::Outage;
+                            if let Some(c) = self.changes.last_mut() {
+                                c.mode = Mode::Outage;
+                            }
+                        }
+                    }
+                }
+            }
         }
     }
 
@@ -224,7 +251,10 @@ impl Supervisor {
         let accurate = f.hacc_m.is_none_or(|h| h <= self.max_hacc);
         if f.valid && accurate {
             self.last_good_fix_ns = Some(f.t_ns);
-            if self.mode == Mode::Outage && self.consecutive_rejections < self.rejections_for_outage {
+            if self.mode == Mode::Outage
+                && !self.awaiting_fusion
+                && self.consecutive_rejections < self.rejections_for_outage
+            {
                 self.set(f.t_ns, Mode::Nav, Reason::GpsRecovered);
             }
         } else if self.mode == Mode::Nav {
@@ -244,8 +274,11 @@ impl Supervisor {
             }
         } else if o.gps_fused {
             self.consecutive_rejections = 0;
+            self.last_fused_ns = Some(self.last_fused_ns.map_or(o.t_ns, |f| f.max(o.t_ns)));
+            let awaited = std::mem::take(&mut self.awaiting_fusion);
             if self.mode == Mode::Outage && self.gps_good(o.t_ns) {
-                self.set(o.t_ns, Mode::Nav, Reason::GpsRecovered);
+                let reason = if awaited { Reason::FilterCorrected } else { Reason::GpsRecovered };
+                self.set(o.t_ns, Mode::Nav, reason);
             }
         }
         if o.diverged && self.fault != Some(Fault::Diverged) {
@@ -305,19 +338,7 @@ mod tests {
     }
 
     fn ekf_at(t_s: f64) -> EkfOutput {
-        use nalgebra::Vector3;
-        EkfOutput {
-            t_ns: (t_s * 1e9) as i64,
-            seq: 0,
-            correction: Default::default(),
-            output_offset: Default::default(),
-            std_pos_ned: Vector3::zeros(),
-            std_vel_ned: Vector3::zeros(),
-            std_att: Vector3::zeros(),
-            gps_rejected: false,
-            gps_fused: false,
-            diverged: false,
-        }
+        EkfOutput { t_ns: (t_s * 1e9) as i64, ..Default::default() }
     }
 
     #[test]
@@ -352,7 +373,7 @@ mod tests {
     }
 
     #[test]
-    fn a_stalled_filter_is_a_fault_until_it_resumes_and_then_nav_or_outage_as_the_gps_is() {
+    fn a_stalled_filter_is_a_fault_then_outage_until_it_fuses_a_fix_and_only_then_nav() {
         let mut s = Supervisor::new(&NavConfig::default());
         s.on_ins(&ins(0.0, InsPhase::Coarse));
         s.on_gps(&fix(0.5));
@@ -361,20 +382,70 @@ mod tests {
         s.on_stalled(1_050_000_000, Stage::Filter);
         assert_eq!(s.mode(), Mode::Fault);
         // states and fixes go on; neither clears a stalled filter, and no second fault is said
-        s.on_ins(&ins(1.1, InsPhase::Navigating));
+        for k in 11..=16 {
+            s.on_ins(&ins(f64::from(k) * 0.1, InsPhase::Navigating));
+        }
         s.on_gps(&fix(1.5));
         s.on_stalled(1_600_000_000, Stage::Strapdown);
         s.on_resumed(1_600_000_000, Stage::Strapdown);
         assert_eq!(s.mode(), Mode::Fault);
         s.on_resumed(1_700_000_000, Stage::Filter);
+        // back, but nothing corrected yet: its prediction, whatever the GPS says
+        assert_eq!(s.mode(), Mode::Outage);
+        for k in 17..20 {
+            s.on_ins(&ins(f64::from(k) * 0.1, InsPhase::Navigating));
+        }
+        s.on_gps(&fix(2.0));
+        assert_eq!(s.mode(), Mode::Outage, "a good fix the filter has not fused is not NAV");
+        // an output that did not fuse one changes nothing; the first that did is NAV
+        s.on_ekf(&EkfOutput { t_ns: 1_900_000_000, ..Default::default() });
+        assert_eq!(s.mode(), Mode::Outage);
+        s.on_ekf(&EkfOutput { t_ns: 2_000_000_000, gps_fused: true, ..Default::default() });
         assert_eq!(s.mode(), Mode::Nav);
         let changes: Vec<ModeChange> = s.take_changes().collect();
-        let reasons: Vec<Reason> = changes.iter().map(|c| c.reason).collect();
-        assert_eq!(reasons[reasons.len() - 2..], [Reason::FilterStalled, Reason::FilterResumed]);
-        // a stall that outlasts the GPS timeout returns to OUTAGE
-        s.on_stalled(2_000_000_000, Stage::Filter);
-        s.on_ins(&ins(4.0, InsPhase::Navigating));
-        s.on_resumed(4_000_000_000, Stage::Filter);
+        let said: Vec<(Mode, Reason)> = changes.iter().map(|c| (c.mode, c.reason)).collect();
+        assert_eq!(
+            said[said.len() - 3..],
+            [
+                (Mode::Fault, Reason::FilterStalled),
+                (Mode::Outage, Reason::FilterResumed),
+                (Mode::Nav, Reason::FilterCorrected)
+            ]
+        );
+        // after that, fixes alone make NAV again as before
+        for k in 20..=45 {
+            s.on_ins(&ins(f64::from(k) * 0.1, InsPhase::Navigating));
+        }
+        assert_eq!(s.mode(), Mode::Outage, "timed out");
+        s.on_gps(&fix(4.5));
+        assert_eq!(s.mode(), Mode::Nav);
+        // a stall that outlasts the GPS timeout returns to OUTAGE too
+        s.on_stalled(5_000_000_000, Stage::Filter);
+        for k in 46..=70 {
+            s.on_ins(&ins(f64::from(k) * 0.1, InsPhase::Navigating));
+        }
+        s.on_resumed(7_000_000_000, Stage::Filter);
         assert_eq!(s.mode(), Mode::Outage);
+    }
+
+    #[test]
+    fn a_filter_that_fused_fixes_while_catching_up_is_nav_when_it_has_caught_up() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        s.on_stalled(1_050_000_000, Stage::Filter);
+        for k in 11..=40 {
+            s.on_ins(&ins(f64::from(k) * 0.1, InsPhase::Navigating));
+            if k % 10 == 0 {
+                s.on_gps(&fix(f64::from(k) * 0.1));
+            }
+        }
+        // its catching up fused fixes, and the supervisor heard so before it saw it caught up
+        s.on_ekf(&EkfOutput { t_ns: 3_500_000_000, gps_fused: true, ..Default::default() });
+        assert_eq!(s.mode(), Mode::Fault);
+        s.on_resumed(4_000_000_000, Stage::Filter);
+        assert_eq!(s.mode(), Mode::Nav, "corrected within the GPS timeout: NAV at once");
+        assert_eq!(s.take_changes().next_back().map(|c| c.reason), Some(Reason::FilterCorrected));
     }
 }

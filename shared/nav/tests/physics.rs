@@ -140,8 +140,17 @@ fn an_analytic_coning_motion_is_integrated_within_its_stated_tolerance() {
     assert!(err_plain > 100.0 * err, "the correction matters: {err_plain}");
 }
 
-/// Propagate with raw IMU `(w_m, f_m)` and sensor estimates `(bg, ba, sg)` for `n` steps.
-fn propagate(
+/// The paper's damping loops as the strapdown applies them, against a reference trajectory
+/// (a perfect barometer's height and GPS velocity: the undamped nominal's).
+struct Loops<'a> {
+    paper: strapnav_nav::config::PaperConfig,
+    reference: &'a [NavState],
+}
+
+/// Propagate with raw IMU `(w_m, f_m)` and sensor estimates `(bg, ba, sg)` for `n` steps, with
+/// the damping loops forcing each step when given (the reference is the state at each step).
+#[allow(clippy::too_many_arguments)]
+fn propagate_with(
     s0: NavState,
     w_m: Vector3<f64>,
     f_m: Vector3<f64>,
@@ -150,21 +159,38 @@ fn propagate(
     sg: Vector3<f64>,
     n: usize,
     dt: f64,
-) -> NavState {
+    loops: Option<&Loops>,
+) -> Vec<NavState> {
+    use strapnav_nav::damping;
     let mut m = Mechanization::new(s0);
     let w = (w_m - bg).component_div(&sg.add_scalar(1.0));
     let f = f_m - ba;
-    for _ in 0..n {
-        m.step(&Increment { dtheta: w * dt, dv: f * dt, dt }, &Forcing::default());
+    let mut states = vec![s0];
+    for k in 0..n {
+        let forcing = match loops {
+            None => Forcing::default(),
+            Some(l) => {
+                let (s, r) = (m.state, l.reference[k]);
+                let (r_m, r_n) = radii(s.pos.lat_rad);
+                let radius = (r_m * r_n).sqrt() + s.pos.h_m;
+                damping::add(
+                    &damping::vertical(&l.paper, 1.0, r.pos.h_m - s.pos.h_m),
+                    &damping::horizontal(&l.paper, &(s.vel_ned - r.vel_ned), radius),
+                )
+            }
+        };
+        m.step(&Increment { dtheta: w * dt, dv: f * dt, dt }, &forcing);
+        states.push(m.state);
     }
-    m.state
+    states
 }
 
-#[test]
-fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
+/// F (with the paper's loops when `paper_loops`) against finite differences of the
+/// mechanization (forced by the same loops): the worst relative mismatch.
+fn jacobian_mismatch(paper_loops: bool) -> f64 {
     use strapnav_nav::config::NavConfig;
     use strapnav_nav::ekf::model::{LoopGains, ModelInputs, system_matrix};
-    use strapnav_nav::ekf::state::{ATT, BA, BG, N, POS, SG, StateVec, VEL};
+    use strapnav_nav::ekf::state::{ATT, BA, BG, POS, SG, StateVec, VEL};
 
     // a car turning left while accelerating and climbing
     let pos = Geodetic::from_degrees(LAT_DEG, 20.45, 150.0);
@@ -177,9 +203,18 @@ fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
     let f_m = f_true + ba;
     let (n, dt) = (20, 0.005);
     let t = n as f64 * dt;
-    let nominal = propagate(s0, w_m, f_m, bg, ba, sg, n, dt);
+    let reference = propagate_with(s0, w_m, f_m, bg, ba, sg, n, dt, None);
+    let nominal = reference[n];
 
     let cfg = NavConfig::default();
+    let p = &cfg.paper;
+    // the loops at full gain (GPS present), as the `paper` filter puts them into F
+    let gains = if paper_loops {
+        LoopGains { c1: p.c1, c2: p.c2, k1n: p.k1n, k2n: p.k2n, k1e: p.k1e, k2e: p.k2e }
+    } else {
+        LoopGains::default()
+    };
+    let loops = Loops { paper: p.clone(), reference: &reference };
     // F at the interval's middle: the body turns 0.15 rad/s, and fⁿ with it
     let c_bn = (s0.q_bn * rotation(&(w_true * (t / 2.0)))).to_rotation_matrix().into_inner();
     let inputs = ModelInputs {
@@ -191,7 +226,7 @@ fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
         w_b: w_true,
         gyro_scale: sg,
     };
-    let f = system_matrix(&inputs, &cfg, &LoopGains::default());
+    let f = system_matrix(&inputs, &cfg, &gains);
     // e^{FT} by many short steps (the 2nd-order Φ of eq. 15 truncates the t³ chain bg→ψ→v→p)
     let sub = 50;
     let phi = f.transition_minus_identity(t / sub as f64);
@@ -222,7 +257,17 @@ fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
                 q_bn: rotation(&d(ATT)) * s0.q_bn,
             };
             // a true sensor error larger by δ: the truth is the mechanization with estimates + δ
-            let truth = propagate(start, w_m, f_m, bg + d(BG), ba + d(BA), sg + d(SG), n, dt);
+            let truth = propagate_with(
+                start,
+                w_m,
+                f_m,
+                bg + d(BG),
+                ba + d(BA),
+                sg + d(SG),
+                n,
+                dt,
+                paper_loops.then_some(&loops),
+            )[n];
             let mut measured = error_of(&truth);
             for b in [BG, BA, SG] {
                 for j in 0..3 {
@@ -238,13 +283,26 @@ fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
             worst = worst.max(err);
             assert!(
                 err < 2e-3,
-                "state {} of block {:?}: relative error {err:.2e}\n measured {}\n predicted {}",
-                k,
-                blk,
+                "loops {paper_loops}: state {k} of block {blk:?}: relative error {err:.2e}\n measured {}\n predicted {}",
                 measured.rows(0, 9).transpose(),
                 predicted.rows(0, 9).transpose()
             );
         }
     }
-    println!("worst relative mismatch of Φ against the mechanization: {worst:.2e} (N = {N})");
+    worst
+}
+
+#[test]
+fn error_model_jacobian_matches_finite_differences_of_the_mechanization() {
+    let worst = jacobian_mismatch(false);
+    println!("worst relative mismatch of Φ against the mechanization: {worst:.2e}");
+}
+
+#[test]
+fn error_model_jacobian_with_the_papers_damping_loops_matches_the_damped_mechanization() {
+    // the loops' terms in F (C1, C2 on the height; K1 on the velocity, K2 on the tilt) against
+    // the forcing the strapdown applies (damping.rs): the two are written separately and must
+    // agree
+    let worst = jacobian_mismatch(true);
+    println!("worst relative mismatch of Φ (paper loops) against the damped mechanization: {worst:.2e}");
 }

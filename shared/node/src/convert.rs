@@ -186,6 +186,8 @@ pub fn ekf_to_msg(o: &n::EkfOutput, progress_ns: i64) -> m::EkfOutput {
         std_pos_ned_m: o.std_pos_ned.into(),
         std_vel_ned_m_s: o.std_vel_ned.into(),
         std_att_rad: o.std_att.into(),
+        std_gyro_bias_rad_s: o.std_gyro_bias.into(),
+        std_accel_bias_m_s2: o.std_accel_bias.into(),
         ..Default::default()
     }
 }
@@ -199,6 +201,8 @@ pub fn ekf_from_msg(o: &m::EkfOutput) -> n::EkfOutput {
         std_pos_ned: v3(o.std_pos_ned_m),
         std_vel_ned: v3(o.std_vel_ned_m_s),
         std_att: v3(o.std_att_rad),
+        std_gyro_bias: v3(o.std_gyro_bias_rad_s),
+        std_accel_bias: v3(o.std_accel_bias_m_s2),
         gps_rejected: o.gps_rejected != 0,
         gps_fused: o.gps_fused != 0,
         diverged: o.diverged != 0,
@@ -262,7 +266,7 @@ pub fn mode_of(code: u32) -> n::Mode {
 }
 
 /// Every reason with its wire code (the contract's [`m::reason`]).
-pub const REASONS: [(n::Reason, u32); 16] = [
+pub const REASONS: [(n::Reason, u32); 17] = [
     (n::Reason::AlignmentStarted, m::reason::ALIGNMENT_STARTED),
     (n::Reason::AlignmentRestarted, m::reason::ALIGNMENT_RESTARTED),
     (n::Reason::Aligned, m::reason::ALIGNED),
@@ -279,6 +283,7 @@ pub const REASONS: [(n::Reason, u32); 16] = [
     (n::Reason::FilterResumed, m::reason::FILTER_RESUMED),
     (n::Reason::StrapdownStalled, m::reason::STRAPDOWN_STALLED),
     (n::Reason::StrapdownResumed, m::reason::STRAPDOWN_RESUMED),
+    (n::Reason::FilterCorrected, m::reason::FILTER_CORRECTED),
 ];
 
 /// The wire code of a reason.
@@ -301,6 +306,7 @@ pub fn reason_code(reason: n::Reason) -> u32 {
         n::Reason::FilterResumed => m::reason::FILTER_RESUMED,
         n::Reason::StrapdownStalled => m::reason::STRAPDOWN_STALLED,
         n::Reason::StrapdownResumed => m::reason::STRAPDOWN_RESUMED,
+        n::Reason::FilterCorrected => m::reason::FILTER_CORRECTED,
     }
 }
 

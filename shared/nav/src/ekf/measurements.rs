@@ -123,13 +123,18 @@ impl Ekf {
     }
 
     /// The INS state a measurement at `t_ns` is compared with: the newest, which in event-time
-    /// order is the one at or just before it. A measurement older than that by more than
-    /// [`MAX_MEASUREMENT_AGE_NS`] (a live source that stalled) is skipped and counted: it
-    /// cannot be compared with a state that far on.
+    /// order is the one at or just before it. A measurement further from it than
+    /// [`MAX_MEASUREMENT_AGE_NS`] is skipped and counted: older (a live source that stalled),
+    /// or newer (the states between were lost on the way: a live queue overflowed while the
+    /// filter was stopped). Neither can be compared with a state that far away.
     fn ins_for(&mut self, t_ns: i64) -> Option<InsState> {
         let s = self.ins.filter(|_| self.active)?;
         if s.t_ns - t_ns > MAX_MEASUREMENT_AGE_NS {
             self.stats.stale_measurements += 1;
+            return None;
+        }
+        if t_ns - s.t_ns > MAX_MEASUREMENT_AGE_NS {
+            self.stats.measurements_without_state += 1;
             return None;
         }
         Some(s)

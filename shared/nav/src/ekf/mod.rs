@@ -30,8 +30,9 @@ use std::collections::VecDeque;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
 
-/// The oldest a measurement may be against the newest INS state (ns of event time): in
-/// event-time order it is never older; live, a source that stalled longer is skipped.
+/// How far a measurement may be from the newest INS state (ns of event time): in event-time
+/// order it is never older and at most one IMU period newer; live, a source that stalled
+/// longer, or a measurement whose states were lost, is skipped.
 pub const MAX_MEASUREMENT_AGE_NS: i64 = 500_000_000;
 
 /// What the filter counted.
@@ -54,6 +55,12 @@ pub struct EkfStats {
     pub filter_errors: u64,
     /// measurements too old for the newest INS state (a live source stalled), skipped
     pub stale_measurements: u64,
+    /// measurements far ahead of the newest INS state (the states between were lost: a live
+    /// queue overflowed), skipped
+    pub measurements_without_state: u64,
+    /// gaps in the INS states longer than [`MAX_MEASUREMENT_AGE_NS`] (states lost on the way);
+    /// the covariance is predicted across each
+    pub ins_gaps: u64,
     /// corrections the strapdown applied later than t + D (live, under load); each is taken
     /// out of the error state only when an INS state shows it applied
     pub late_corrections: u64,
@@ -362,6 +369,9 @@ impl Ekf {
             self.emit(s.t_ns);
             return;
         }
+        if self.ins.is_some_and(|p| s.t_ns - p.t_ns > MAX_MEASUREMENT_AGE_NS) {
+            self.stats.ins_gaps += 1;
+        }
         self.acc.n += 1;
         self.acc.sum_f_ned += s.q_bn * s.f_b;
         self.acc.sum_w_b += s.w_b;
@@ -457,6 +467,8 @@ impl Ekf {
             std_pos_ned: std_pos,
             std_vel_ned: sd(VEL),
             std_att: sd(ATT),
+            std_gyro_bias: sd(BG),
+            std_accel_bias: sd(BA),
             gps_rejected: rejected,
             gps_fused: fused,
             diverged: std_pos.max() > self.cfg.ekf.diverged_position_sigma_m,

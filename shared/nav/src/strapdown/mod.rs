@@ -172,6 +172,11 @@ impl Strapdown {
         self.phase
     }
 
+    /// The configuration it runs with.
+    pub fn config(&self) -> &NavConfig {
+        &self.cfg
+    }
+
     /// The last filter output applied (its 1-σ and output offset belong to the solution).
     pub fn last_output(&self) -> Option<&EkfOutput> {
         self.last_output.as_ref()
