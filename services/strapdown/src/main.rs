@@ -46,7 +46,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         }
     }
     let mut strapdown = Strapdown::new(&spec.nav, spec.date);
-    let delay_ns = (spec.nav.ekf.correction_delay_s * 1e9).round() as i64;
+    let delay_ns = spec.nav.correction_delay_ns();
     let decimation = spec.nav.output.decimation;
     let fast = spec.timing.fast;
     let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);

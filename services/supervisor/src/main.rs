@@ -111,7 +111,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut last_status: Option<std::time::Instant> = None;
     let has_gps = gps.is_some();
     // live: a stage silent while its inputs keep coming has stalled (a replay cannot stall)
-    let mut liveness = (!fast).then(|| Liveness::new(spec.nav.supervisor.stall_s, spec.nav.ekf.correction_delay_s));
+    let mut liveness = (!fast).then(|| Liveness::new(spec.nav.supervisor.stall_s, spec.nav.correction_delay_ns()));
 
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };

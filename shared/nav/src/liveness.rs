@@ -41,12 +41,12 @@ fn k(stage: Stage) -> usize {
 }
 
 impl Liveness {
-    /// `bound_s`: silence (wall time) that is a stall; `delay_s`: the correction delay D (the
-    /// filter is that far behind the strapdown by design).
-    pub fn new(bound_s: f64, delay_s: f64) -> Self {
+    /// `bound_s`: silence (wall time) that is a stall; `delay_ns`: the correction delay D (the
+    /// filter is that far behind the strapdown by design; `NavConfig::correction_delay_ns`).
+    pub fn new(bound_s: f64, delay_ns: i64) -> Self {
         Self {
-            bound_ns: (bound_s * 1e9).round() as i64,
-            delay_ns: (delay_s * 1e9).round() as i64,
+            bound_ns: crate::config::duration_ns(bound_s),
+            delay_ns,
             ins: None,
             filter: None,
             ins_ended: false,
@@ -118,7 +118,7 @@ mod tests {
 
     #[test]
     fn a_silent_filter_behind_flowing_states_is_stalled_until_it_catches_up() {
-        let mut l = Liveness::new(0.5, 0.05);
+        let mut l = Liveness::new(0.5, 50 * MS);
         // both flowing: 100 Hz states, the filter a few ms behind
         for i in 0..100 {
             l.ins(i * 10 * MS, i * 10 * MS);
@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn silent_states_are_a_strapdown_stall_not_a_filter_one_and_an_end_is_neither() {
-        let mut l = Liveness::new(0.5, 0.05);
+        let mut l = Liveness::new(0.5, 50 * MS);
         l.ins(0, 0);
         l.filter(0, 0);
         assert_eq!(l.check(600 * MS), vec![Change::Stalled(Stage::Strapdown, 1)]);
@@ -160,7 +160,7 @@ mod tests {
 
     #[test]
     fn streams_that_have_not_said_where_they_are_do_not_overflow() {
-        let mut l = Liveness::new(0.5, 0.05);
+        let mut l = Liveness::new(0.5, 50 * MS);
         l.ins(0, i64::MAX);
         l.filter(0, i64::MIN);
         assert!(l.check(i64::MAX).iter().all(|c| matches!(c, Change::Stalled(..))));

@@ -50,7 +50,7 @@ impl Sigmas {
 /// the interval), and its output is applied the correction delay D later; twice the interval
 /// covers both.
 pub fn allowed_age_ns(cfg: &NavConfig) -> i64 {
-    ((2.0 * cfg.ekf.predict_interval_s + cfg.ekf.correction_delay_s) * 1e9).round() as i64
+    crate::config::duration_ns(2.0 * cfg.ekf.predict_interval_s) + cfg.correction_delay_ns()
 }
 
 /// `last` grown over `late_s` seconds of uncorrected navigation (unchanged for `late_s` ≤ 0).

@@ -8,9 +8,9 @@ use crate::messages::{EkfOutput, InsPhase, InsState, Mode, ModeChange, Reason};
 use crate::types::GpsFix;
 
 pub struct Supervisor {
+    cfg: NavConfig,
     timeout_ns: i64,
     stale_ns: i64,
-    max_hacc: f64,
     rejections_for_outage: u32,
     mode: Mode,
     align_epoch: u32,
@@ -68,9 +68,9 @@ pub enum GpsState {
 impl Supervisor {
     pub fn new(cfg: &NavConfig) -> Self {
         Self {
-            timeout_ns: (cfg.gps.timeout_s * 1e9).round() as i64,
-            stale_ns: (cfg.supervisor.imu_stale_s * 1e9).round() as i64,
-            max_hacc: cfg.gps.max_hacc_m,
+            cfg: cfg.clone(),
+            timeout_ns: cfg.gps_timeout_ns(),
+            stale_ns: crate::config::duration_ns(cfg.supervisor.imu_stale_s),
             rejections_for_outage: cfg.supervisor.rejections_for_outage.max(1),
             mode: Mode::Startup,
             align_epoch: 0,
@@ -120,8 +120,7 @@ impl Supervisor {
     }
 
     fn gps_good(&self, t_ns: i64) -> bool {
-        self.last_good_fix_ns.is_some_and(|f| t_ns - f < self.timeout_ns)
-            && self.consecutive_rejections < self.rejections_for_outage
+        self.cfg.gps_present(self.last_good_fix_ns, t_ns) && self.consecutive_rejections < self.rejections_for_outage
     }
 
     /// Deadlines reached by `t_ns`: GPS timeout, IMU silence. A deadline counts at its instant,
@@ -130,7 +129,7 @@ impl Supervisor {
     pub fn advance(&mut self, t_ns: i64) {
         if self.mode == Mode::Nav
             && let Some(f) = self.last_good_fix_ns
-            && t_ns - f >= self.timeout_ns
+            && !self.cfg.gps_present(Some(f), t_ns)
         {
             self.set(f + self.timeout_ns, Mode::Outage, Reason::GpsTimeout);
         }
@@ -248,8 +247,7 @@ impl Supervisor {
     pub fn on_gps(&mut self, f: &GpsFix) {
         self.advance(f.t_ns);
         self.seen_gps |= f.valid;
-        let accurate = f.hacc_m.is_none_or(|h| h <= self.max_hacc);
-        if f.valid && accurate {
+        if self.cfg.gps_usable(f) {
             self.last_good_fix_ns = Some(f.t_ns);
             if self.mode == Mode::Outage
                 && !self.awaiting_fusion

@@ -2,12 +2,14 @@
 //! where it gives one, the sensors' specifications otherwise). Read from TOML, overridden with
 //! `--set key.path=value`, unknown keys refused.
 
+mod derived;
 mod filter;
 pub mod keys;
 mod sensors;
 mod validate;
 mod vehicle;
 
+pub use derived::duration_ns;
 pub use filter::{EkfConfig, OutputConfig, PaperConfig, SupervisorConfig};
 pub use keys::Origin;
 pub use sensors::{BaroConfig, GpsConfig, ImuConfig, MagConfig};

@@ -54,7 +54,7 @@ impl Ekf {
         fix.validate()?;
         let g = self.cfg.gps.clone();
         let hacc = fix.hacc_m.unwrap_or(g.default_hacc_m).max(0.05);
-        if !fix.valid || hacc > g.max_hacc_m {
+        if !self.cfg.gps_usable(fix) {
             return Ok(());
         }
         self.last_gps_ns = Some(fix.t_ns);

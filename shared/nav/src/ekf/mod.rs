@@ -145,8 +145,8 @@ impl Ekf {
         Self {
             cfg: cfg.clone(),
             date,
-            delay_ns: (cfg.ekf.correction_delay_s * 1e9).round() as i64,
-            interval_ns: (cfg.ekf.predict_interval_s * 1e9).round() as i64,
+            delay_ns: cfg.correction_delay_ns(),
+            interval_ns: crate::config::duration_ns(cfg.ekf.predict_interval_s),
             active: false,
             align_epoch: 0,
             x: StateVec::zeros(),
@@ -202,15 +202,11 @@ impl Ekf {
     }
 
     fn declination(&self) -> f64 {
-        match (self.cfg.mag.declination_deg, &self.field) {
-            (Some(d), _) => d.to_radians(),
-            (None, Some(f)) => f.declination_rad,
-            _ => 0.0,
-        }
+        self.cfg.declination_rad(self.field.as_ref())
     }
 
     fn gps_present(&self, t_ns: i64) -> bool {
-        self.last_gps_ns.is_some_and(|g| t_ns - g <= (self.cfg.gps.timeout_s * 1e9) as i64)
+        self.cfg.gps_present(self.last_gps_ns, t_ns)
     }
 
     fn initialise(&mut self, s: &InsState) {
@@ -269,7 +265,7 @@ impl Ekf {
         }
         let p = &self.cfg.paper;
         let gps = self.gps_present(t_ns);
-        let gain = if gps { 1.0 } else { self.outage_gain() };
+        let gain = self.loop_gain(gps);
         let baro = self.cfg.baro.enabled && self.baro_bias.is_some();
         LoopGains {
             c1: if baro { gain * p.c1 } else { 0.0 },
@@ -281,11 +277,10 @@ impl Ekf {
         }
     }
 
-    fn outage_gain(&self) -> f64 {
-        let p = &self.cfg.paper;
+    /// The paper's loop-gain multiplier now (1 before any INS state).
+    fn loop_gain(&self, gps_present: bool) -> f64 {
         match &self.ins {
-            Some(s) => crate::damping::Kinematics::classify(s.stationary, s.w_b.z, p.manoeuvre_rate_deg_s.to_radians())
-                .outage_gain(p),
+            Some(s) => self.cfg.loop_gain(gps_present, s.stationary, s.w_b.z),
             None => 1.0,
         }
     }
@@ -430,7 +425,7 @@ impl Ekf {
                 // signals u = k·δx̂ (k_NKF, k_EKF, k_DKF; roll/pitch k_att), the rest of them only
                 // in the published solution
                 let p = &self.cfg.paper;
-                let g = if self.gps_present(t_ns) { 1.0 } else { self.outage_gain() };
+                let g = self.loop_gain(self.gps_present(t_ns));
                 let k = Vector3::new(p.k_nkf, p.k_ekf, p.k_dkf) * g;
                 let k_att = (p.k_att * g).min(1.0);
                 let u = InsCorrection {

@@ -75,7 +75,7 @@ impl Strapdown {
             self.phase = InsPhase::Coarse;
             self.align_epoch += 1;
             // the vehicle has been still since the detector's window and settling time began
-            let latency = ((self.cfg.align.window_s + self.cfg.align.settle_s) * 1e9) as i64;
+            let latency = crate::config::duration_ns(self.cfg.align.window_s + self.cfg.align.settle_s);
             self.align_start_ns = self.first_t_ns.map_or(t_ns - latency, |f| (t_ns - latency).max(f));
             self.coarse = CoarseSums::default();
         }

@@ -4,7 +4,7 @@
 
 use crate::alignment::CoarseSums;
 use crate::config::{FilterKind, NavConfig};
-use crate::damping::{self, GyroDamping, Kinematics};
+use crate::damping::{self, GyroDamping};
 use crate::mag_aiding::{MagCalibration, PiAiding};
 use crate::mechanization::{Forcing, Increment, Mechanization, NavState};
 use crate::messages::{EkfOutput, InsCorrection, InsPhase, InsState};
@@ -155,7 +155,7 @@ impl Strapdown {
             baro_reference_m: None,
             ins_height_reference_m: 0.0,
             pending: VecDeque::new(),
-            delay_ns: (cfg.ekf.correction_delay_s * 1e9).round() as i64,
+            delay_ns: cfg.correction_delay_ns(),
             applied_through: 0,
             last_output: None,
             seq: 0,
@@ -188,22 +188,19 @@ impl Strapdown {
     }
 
     fn declination(&self) -> f64 {
-        match (self.cfg.mag.declination_deg, &self.field) {
-            (Some(d), _) => d.to_radians(),
-            (None, Some(f)) => f.declination_rad,
-            (None, None) => 0.0,
-        }
+        self.cfg.declination_rad(self.field.as_ref())
     }
 
+    /// The last usable fix, while GPS is present at `t_ns`.
     fn gps_present(&self, t_ns: i64) -> Option<&GpsFix> {
-        let timeout = (self.cfg.gps.timeout_s * 1e9) as i64;
-        self.last_gps.as_ref().filter(|g| t_ns - g.t_ns <= timeout).map(|g| &g.value)
+        let last = self.last_gps.as_ref();
+        last.filter(|g| self.cfg.gps_present(Some(g.t_ns), t_ns)).map(|g| &g.value)
     }
 
     /// A GPS report.
     pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
         fix.validate()?;
-        if !fix.valid || fix.hacc_m.is_some_and(|h| h > self.cfg.gps.max_hacc_m) {
+        if !self.cfg.gps_usable(fix) {
             return Ok(());
         }
         if self.phase == InsPhase::Coarse {
@@ -353,11 +350,7 @@ impl Strapdown {
         let Some(m) = &self.mech else { return total };
         let p = &self.cfg.paper;
         let gps = self.gps_present(t_ns).copied();
-        let gain = if gps.is_some() {
-            1.0
-        } else {
-            Kinematics::classify(self.stationary, w_b.z, p.manoeuvre_rate_deg_s.to_radians()).outage_gain(p)
-        };
+        let gain = self.cfg.loop_gain(gps.is_some(), self.stationary, w_b.z);
         if let (Some(b), Some(reference)) = (self.last_baro_m, self.baro_reference_m) {
             let h_baro = b.value - reference + self.ins_height_reference_m;
             total = damping::add(&total, &damping::vertical(p, gain, h_baro - m.state.pos.h_m));
