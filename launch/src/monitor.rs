@@ -50,11 +50,31 @@ pub struct Monitor {
     heard: Option<Instant>,
     status_ended: bool,
     silent: bool,
+    /// publishers of the streams ended on a lost driver's behalf (kept until the run ends:
+    /// the END lives in the publisher's memory until it is read)
+    ended_for: Vec<Box<dyn std::any::Any>>,
 }
 
 /// The supervisor says how the run goes every 250 ms: silence this long means it has stalled
 /// (its modes come late until it catches up; nobody else decides them).
 const SUPERVISOR_SILENT: Duration = Duration::from_secs(1);
+
+impl crate::procs::Watch for Monitor {
+    fn tick(&mut self) -> Result<()> {
+        Monitor::tick(self)
+    }
+
+    fn lost(&mut self, binary: &str) -> Result<bool> {
+        match binary {
+            "strapnav-gps" => self.end_stream::<m::GpsFix>()?,
+            "strapnav-baro" => self.end_stream::<m::BaroSample>()?,
+            "strapnav-mag" => self.end_stream::<m::MagSample>()?,
+            // nothing navigates without the IMU, and every other process is a stage
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+}
 
 impl Monitor {
     /// Join the run's bus. `clock`: a live run (the start is announced once `drivers`
@@ -83,7 +103,18 @@ impl Monitor {
             heard: None,
             status_ended: false,
             silent: false,
+            ended_for: Vec::new(),
         })
+    }
+
+    /// A lost aiding sensor's driver: END on its stream in its place, so every stage stops
+    /// waiting for it (a stream declared dead leaves the watermark set) and the run goes on
+    /// without the sensor (the supervisor's mode follows: no GPS is an OUTAGE).
+    fn end_stream<M: Message + 'static>(&mut self) -> Result<()> {
+        let mut p: Pub<M> = self.bus.publisher(0)?;
+        p.send(M::marker(i64::MAX, 0, strapnav_msgs::flags::END))?;
+        self.ended_for.push(Box::new(p));
+        Ok(())
     }
 
     /// Called every few tens of milliseconds while the run goes: start it when it is ready,

@@ -160,14 +160,24 @@ pub(crate) enum Ended {
     Interrupted(i32),
 }
 
-/// Start everyone, then watch: restart per policy, stop on a failure beyond it, end when all
-/// have exited cleanly or on SIGINT/SIGTERM.
+/// What the launcher does on the run's bus while it supervises.
+pub(crate) trait Watch {
+    /// Every 50 ms or so.
+    fn tick(&mut self) -> Result<()>;
+    /// A process failed and will not be restarted (its binary's file name): whether the run
+    /// goes on without it (an aiding sensor's driver: its stream is ended on its behalf).
+    fn lost(&mut self, binary: &str) -> Result<bool>;
+}
+
+/// Start everyone, then watch: restart per policy; past it, go on without an aiding sensor's
+/// driver (said), stop on any other failure; end when all have exited cleanly or on
+/// SIGINT/SIGTERM.
 pub(crate) fn supervise(
     profile: &Profile,
     procs: &mut [Running],
     run_file: &Path,
     out: &Path,
-    on_tick: &mut dyn FnMut() -> Result<()>,
+    watch: &mut dyn Watch,
 ) -> Result<Ended> {
     for p in procs.iter_mut() {
         p.child = Some(spawn(&p.binary, run_file, &p.name, p.nice, out)?);
@@ -176,7 +186,7 @@ pub(crate) fn supervise(
         profile.processes.iter().map(|p| (p.name.as_str(), p)).collect();
     let mut failure: Option<anyhow::Error> = None;
     let exit = event_loop(&[], Duration::from_millis(100), Some(Duration::from_millis(50)), || {
-        if let Err(e) = on_tick() {
+        if let Err(e) = watch.tick() {
             failure = Some(e);
             return Ok(Flow::Stop);
         }
@@ -211,11 +221,21 @@ pub(crate) fn supervise(
                 tracing::warn!("{} exited ({status}); restarting in {delay} s", p.name);
                 p.restart_at = Some(Instant::now() + Duration::from_secs_f64(delay.max(0.0)));
             } else {
-                failure = Some(anyhow::anyhow!(
-                    "process {} {}",
-                    p.name,
-                    why_it_ended(status, &out.join(format!("{}.log", p.name)))
-                ));
+                let why = why_it_ended(status, &out.join(format!("{}.log", p.name)));
+                let binary = p.binary.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                match watch.lost(binary) {
+                    Ok(true) => {
+                        // its stream has ended: the stages stop waiting for it
+                        tracing::warn!(
+                            "process {} {why}, past its restarts: the run goes on without it (its stream is ended on its behalf)",
+                            p.name
+                        );
+                        p.finished = true;
+                        continue;
+                    }
+                    Ok(false) => failure = Some(anyhow::anyhow!("process {} {why}", p.name)),
+                    Err(e) => failure = Some(e.context(format!("process {} {why}", p.name))),
+                }
                 return Ok(Flow::Stop);
             }
         }

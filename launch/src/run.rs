@@ -269,7 +269,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     // the monitor's node made the domain's management segment, world-writable: not ours to be
     strapnav_bus::restrict_global_mgmt(&bus).with_context(|| format!("prefix {:?}", bus.prefix))?;
     let started = std::time::Instant::now();
-    let result = supervise(&profile, &mut procs, &run_file, &out, &mut || monitor.tick());
+    let result = supervise(&profile, &mut procs, &run_file, &out, &mut monitor);
     monitor.finish();
     let interrupted = match &result {
         Ok(Ended::Interrupted(signal)) => {

@@ -271,3 +271,40 @@ fn a_stalled_strapdown_or_supervisor_is_said_and_the_run_recovers() {
         assert!(worst < 10.0, "{name}: a NAV row {worst:.1} m off at t = {at:.2} s");
     }
 }
+
+#[test]
+fn a_sensor_driver_lost_for_good_ends_its_stream_and_the_run_goes_on_without_it() {
+    // the profile restarts the magnetometer's driver 3 times: the 4th death is for good
+    let run = Run::start("lost-driver", DRIVE, &["--speed", "10"]);
+    let seen = follow(&run.prefix, 3000);
+    assert!(seen > 25.0, "the consumer's last solution is at {seen} s");
+    let mut killed = Vec::new();
+    for _ in 0..4 {
+        // the driver now running (a restart is a new process): wait for it to appear
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        let pid = loop {
+            match process_named(&run.out, "mag") {
+                Some(p) if !killed.contains(&p) => break p,
+                _ if std::time::Instant::now() > deadline => panic!("no mag driver after {killed:?}"),
+                _ => std::thread::sleep(std::time::Duration::from_millis(20)),
+            }
+        };
+        signal(pid, libc::SIGKILL);
+        killed.push(pid);
+    }
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(done.status.success(), "a lost magnetometer failed the run:\n{}", done.stderr);
+    assert!(
+        done.stderr.contains("process mag was killed by signal 9")
+            && done.stderr.contains("the run goes on without it"),
+        "the loss is not said:\n{}",
+        done.stderr
+    );
+    assert_clean(&out, &prefix);
+    let rows = solution(&out.join("solution.csv"));
+    let end = rows.last().expect("rows"); // ok: test
+    assert!(end.t > 159.9, "the solution ends at {} s: the stages waited for the lost stream", end.t);
+    assert_eq!(end.mode, strapnav_io::Mode::Nav, "GPS and the IMU still navigate");
+    let (worst, at) = worst_nav_error(&out);
+    assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s");
+}

@@ -10,9 +10,9 @@ struct Stream<E> {
     queue: VecDeque<(i64, u64, E)>,
     /// time of the last message received (data or heartbeat); every later one is newer
     watermark: i64,
+    /// its END arrived (from its source, or sent in its place when the source was lost for
+    /// good): no longer waited for
     ended: bool,
-    /// declared absent (dead): no longer waited for
-    dropped: bool,
     duplicates: u64,
 }
 
@@ -40,13 +40,7 @@ impl<E> Merger<E> {
     pub fn new(n: usize) -> Self {
         Self {
             streams: (0..n)
-                .map(|_| Stream {
-                    queue: VecDeque::new(),
-                    watermark: i64::MIN,
-                    ended: false,
-                    dropped: false,
-                    duplicates: 0,
-                })
+                .map(|_| Stream { queue: VecDeque::new(), watermark: i64::MIN, ended: false, duplicates: 0 })
                 .collect(),
         }
     }
@@ -79,13 +73,8 @@ impl<E> Merger<E> {
         self.streams[stream].ended = true;
     }
 
-    /// Stop waiting for a stream (its source was declared absent).
-    pub fn drop_stream(&mut self, stream: usize) {
-        self.streams[stream].dropped = true;
-    }
-
     fn waits_for(s: &Stream<E>) -> bool {
-        !s.ended && !s.dropped
+        !s.ended
     }
 
     /// Time up to which every stream is known: min watermark of the streams still waited for.
@@ -162,7 +151,7 @@ impl<E> Merger<E> {
         self.streams[k].queue.pop_front().map(|(t, _, e)| (t, e))
     }
 
-    /// Every stream ended (or dropped) and nothing is queued.
+    /// Every stream ended and nothing is queued.
     pub fn finished(&self) -> bool {
         self.streams.iter().all(|s| !Self::waits_for(s) && s.queue.is_empty())
     }
