@@ -29,23 +29,29 @@ fn world_writable(paths: impl IntoIterator<Item = PathBuf>) -> Vec<PathBuf> {
 
 #[test]
 fn a_failed_run_exports_what_was_recorded_and_names_what_failed() {
-    let run = Run::start("failed", DRIVE, &["--speed", "10"]);
-    let seen = follow(&run.prefix, 3000);
-    assert!(seen > 25.0, "the consumer's last solution is at {seen} s");
-    // the filter has no restart policy in this profile: its death fails the run
-    let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
-    signal(ekf, libc::SIGKILL);
-    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
-    assert!(!done.status.success(), "a run whose filter was killed succeeded:\n{}", done.stderr);
-    assert!(done.stderr.contains("process ekf was killed by signal 9"), "the failure is not named:\n{}", done.stderr);
-    assert!(done.stderr.contains("what was recorded is exported"), "{}", done.stderr);
-    let rows = solution(&out.join("solution.csv"));
-    assert!(
-        rows.last().is_some_and(|r| r.t >= seen),
-        "the export ends at {:?} s, seen {seen} s",
-        rows.last().map(|r| r.t)
-    );
-    assert_clean(&out, &prefix);
+    // the stages have no restart policy in this profile: each one's death fails the run
+    for name in ["ekf", "strapdown", "supervisor", "recorder"] {
+        let run = Run::start(&format!("failed-{name}"), DRIVE, &["--speed", "10"]);
+        let seen = follow(&run.prefix, 3000);
+        assert!(seen > 25.0, "{name}: the consumer's last solution is at {seen} s");
+        let pid = process_named(&run.out, name).expect("the process runs"); // ok: test
+        signal(pid, libc::SIGKILL);
+        let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+        assert!(!done.status.success(), "a run whose {name} was killed succeeded:\n{}", done.stderr);
+        let named = format!("process {name} was killed by signal 9");
+        assert!(done.stderr.contains(&named), "the failure is not named:\n{}", done.stderr);
+        assert!(done.stderr.contains("what was recorded is exported"), "{name}: {}", done.stderr);
+        let rows = solution(&out.join("solution.csv"));
+        // the recorder writes what it has at every wake-up: killed, it may have been a little
+        // behind the consumer
+        let behind = if name == "recorder" { 5.0 } else { 0.0 };
+        assert!(
+            rows.last().is_some_and(|r| r.t >= seen - behind),
+            "{name}: the export ends at {:?} s, seen {seen} s",
+            rows.last().map(|r| r.t)
+        );
+        assert_clean(&out, &prefix);
+    }
 }
 
 #[test]
