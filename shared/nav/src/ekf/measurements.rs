@@ -1,7 +1,7 @@
 //! The filter's measurements: GPS position and velocity (lever arm, correlated error, gate and
 //! re-anchoring), barometric height, magnetic heading, and the land vehicle's own constraints.
 
-use super::{Ekf, MAX_MEASUREMENT_AGE_NS, aiding, state, update};
+use super::{Ekf, MAX_MEASUREMENT_AGE_NS, MIN_POSITION_SIGMA_M, MIN_VELOCITY_SIGMA_M_S, aiding, state, update};
 use crate::messages::{InsPhase, InsState};
 use crate::types::{BaroSample, GpsFix, InputError, MagSample};
 use nalgebra::Vector3;
@@ -53,14 +53,14 @@ impl Ekf {
     pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
         fix.validate()?;
         let g = self.cfg.gps.clone();
-        let hacc = fix.hacc_m.unwrap_or(g.default_hacc_m).max(0.05);
+        let hacc = fix.hacc_m.unwrap_or(g.default_hacc_m).max(MIN_POSITION_SIGMA_M);
         if !self.cfg.gps_usable(fix) {
             return Ok(());
         }
         self.last_gps_ns = Some(fix.t_ns);
         let Some(s) = self.ins_for(fix.t_ns) else { return Ok(()) };
-        let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(0.05);
-        let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(0.01);
+        let vacc = fix.vacc_m.unwrap_or(g.default_vacc_m).max(MIN_POSITION_SIGMA_M);
+        let sacc = fix.sacc_m_s.unwrap_or(g.default_sacc_m_s).max(MIN_VELOCITY_SIGMA_M_S);
         let frac = g.correlated_fraction;
         self.gm_sigma = Vector3::new(hacc, hacc, vacc) * frac.sqrt();
         let white = Vector3::new(hacc, hacc, vacc) * (1.0 - frac).sqrt();

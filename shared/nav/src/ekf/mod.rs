@@ -30,6 +30,15 @@ use std::collections::VecDeque;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
 
+/// The smallest 1-σ a GPS fix's position is taken with (m): a receiver reporting less (an RTK
+/// fix, or a bogus 0) would make the filter trust it beyond the INS's own consistency.
+pub const MIN_POSITION_SIGMA_M: f64 = 0.05;
+/// The smallest 1-σ a GPS fix's velocity is taken with (m/s), for the same reason.
+pub const MIN_VELOCITY_SIGMA_M_S: f64 = 0.01;
+/// The smallest share of the GPS error taken as correlated when the height reference's σ is
+/// derived from it (keeps the division finite for `gps.correlated_fraction` = 0).
+pub const MIN_CORRELATED_FRACTION: f64 = 0.01;
+
 /// How far a measurement may be from the newest INS state (ns of event time): in event-time
 /// order it is never older and at most one IMU period newer; live, a source that stalled
 /// longer, or a measurement whose states were lost, is skipped.
@@ -241,7 +250,8 @@ impl Ekf {
         }
         // the height reference came from the GPS heights averaged over the coarse alignment,
         // whose error is the receiver's vertical error: that is the baro bias's uncertainty
-        let vacc = c.gps.default_vacc_m.max(self.gm_sigma.z / c.gps.correlated_fraction.max(0.01).sqrt());
+        let vacc =
+            c.gps.default_vacc_m.max(self.gm_sigma.z / c.gps.correlated_fraction.max(MIN_CORRELATED_FRACTION).sqrt());
         d[POS.at(2)] = vacc * vacc;
         d[BARO.start] = vacc * vacc;
         self.p = Cov::from_diagonal(&d);

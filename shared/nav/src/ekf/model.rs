@@ -104,6 +104,17 @@ pub fn system_matrix(m: &ModelInputs, cfg: &NavConfig, loops: &LoopGains) -> Spa
     f
 }
 
+/// Random walk of the gyro scale-factor errors ((fraction)²/s): slow, temperature-driven.
+pub const GYRO_SCALE_WALK_PER_S: f64 = 1e-10;
+/// Random walk of the residual hard iron (µT²/s): lets the estimate follow a vehicle's slowly
+/// changing magnetic signature.
+pub const HARD_IRON_WALK_UT2_PER_S: f64 = 1e-4;
+/// Random walk of the residual soft iron ((fraction)²/s).
+pub const SOFT_IRON_WALK_PER_S: f64 = 1e-9;
+/// The share of the baro noise variance the paper's vertical loop passes into height and vD
+/// (its error is low-pass filtered by the loop: (0.2)² of the white noise per unit gain).
+pub const BARO_LOOP_NOISE_SHARE: f64 = 0.04;
+
 /// Discrete process noise over `dt` (s): sensor white noise rotated into NED, bias random
 /// walks, the GPS Gauss-Markov driving noise for the given per-axis σ (m), the baro bias walk.
 pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &Vector3<f64>, loops: &LoopGains) -> Cov {
@@ -125,17 +136,17 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
     for k in 0..3 {
         q[(BG.at(k), BG.at(k))] = wg[k] * dt;
         q[(BA.at(k), BA.at(k))] = wa[k] * dt;
-        q[(SG.at(k), SG.at(k))] = 1e-10 * dt;
+        q[(SG.at(k), SG.at(k))] = GYRO_SCALE_WALK_PER_S * dt;
         q[(GM.at(k), GM.at(k))] = 2.0 * gm_sigma_ned[k].powi(2) / cfg.gps.correlation_times()[k] * dt;
-        q[(MAG.at(k), MAG.at(k))] = 1e-4 * dt;
+        q[(MAG.at(k), MAG.at(k))] = HARD_IRON_WALK_UT2_PER_S * dt;
     }
     for k in 0..SOFT.len {
-        q[(SOFT.at(k), SOFT.at(k))] = 1e-9 * dt;
+        q[(SOFT.at(k), SOFT.at(k))] = SOFT_IRON_WALK_PER_S * dt;
     }
     q[(BARO.start, BARO.start)] = cfg.baro.bias_walk_m_sqrt_s.powi(2) * dt;
     // the paper's vertical loop feeds baro noise into height and vD
     if loops.c1 != 0.0 || loops.c2 != 0.0 {
-        let rb = cfg.baro.noise_m.powi(2) * 0.04;
+        let rb = cfg.baro.noise_m.powi(2) * BARO_LOOP_NOISE_SHARE;
         q[(POS.at(2), POS.at(2))] += loops.c1 * loops.c1 * rb * dt;
         q[(VEL.at(2), VEL.at(2))] += loops.c2 * loops.c2 * rb * dt;
     }
