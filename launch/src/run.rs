@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use strapnav_bus::{BusConfig, RootOwner};
 use strapnav_msgs::topics;
-use strapnav_node::run::{BusSection, OutSection, RunSpec, Timing};
+use strapnav_node::run::{OutSection, RunSpec, Timing};
 use strapnav_node::{Sensor, SourceSpec};
 
 /// Options of one run.
@@ -212,7 +212,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     let first_imu_ns = first_imu_time(&profile.sources)?;
     let spec = RunSpec {
         launcher_pid: std::process::id(),
-        bus: BusSection { prefix: bus.prefix.clone(), root: bus.root.clone(), lossless: bus.lossless },
+        bus: bus.clone(),
         timing: Timing {
             fast: o.fast,
             speed: o.speed,

@@ -149,7 +149,7 @@ fn echo_waits_for_a_topic_that_appears_later_and_says_so() {
     let dir = out_dir("late-topic-file");
     let spec = strapnav_node::RunSpec {
         launcher_pid: 0,
-        bus: strapnav_node::run::BusSection {
+        bus: strapnav_node::run::BusConfig {
             prefix: prefix.clone(),
             root: std::env::temp_dir().join("strapnav").join(&prefix),
             lossless: false,

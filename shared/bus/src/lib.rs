@@ -63,8 +63,10 @@ pub(crate) fn topic_err(topic: &'static str, what: &'static str) -> impl Fn(Stri
     move |message| BusError::Topic { topic, what, message }
 }
 
-/// A run's isolation and delivery settings; every process of the run uses the same.
-#[derive(Debug, Clone, PartialEq)]
+/// A run's isolation and delivery settings; every process of the run uses the same (the run
+/// file's `[bus]`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BusConfig {
     /// iceoryx2 service prefix (a file-name-safe word, e.g. `sn_4711_`).
     pub prefix: String,

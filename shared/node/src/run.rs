@@ -4,6 +4,8 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+/// The run file's `[bus]`: the bus's own configuration, as every process opens it.
+pub use strapnav_bus::BusConfig;
 use strapnav_earth::magnetic::CivilDate;
 use strapnav_nav::NavConfig;
 
@@ -103,14 +105,6 @@ impl Faults {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BusSection {
-    pub prefix: String,
-    pub root: PathBuf,
-    pub lossless: bool,
-}
-
 /// Live: how long an input waits for the other streams to reach its time, by default (ms of
 /// wall time): long enough to ride out a loaded machine's scheduling jitter; it costs latency
 /// only while a stream is silent.
@@ -174,7 +168,7 @@ pub struct RunSpec {
     /// still going from one that ended); 0: unknown.
     #[serde(default)]
     pub launcher_pid: u32,
-    pub bus: BusSection,
+    pub bus: BusConfig,
     pub timing: Timing,
     /// The day of the data (magnetic model).
     pub date: CivilDate,
@@ -200,12 +194,8 @@ impl RunSpec {
         std::fs::write(path, text).map_err(|source| RunError::Write { path: path.into(), source })
     }
 
-    pub fn bus_config(&self) -> strapnav_bus::BusConfig {
-        strapnav_bus::BusConfig {
-            prefix: self.bus.prefix.clone(),
-            root: self.bus.root.clone(),
-            lossless: self.bus.lossless,
-        }
+    pub fn bus_config(&self) -> BusConfig {
+        self.bus.clone()
     }
 
     /// Sensor streams present, in priority order.
