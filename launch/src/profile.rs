@@ -136,17 +136,10 @@ impl Profile {
                 continue;
             }
             let at = o.at();
-            let v = parse_literal(&o.value).map_err(|m| ProfileError::Invalid(format!("{at}: {m}")))?;
+            let v = keys::parse_literal(&o.value).map_err(|m| ProfileError::Invalid(format!("{at}: {m}")))?;
             let parts: Vec<&str> = o.key.split('.').collect();
-            let mut node = &mut root;
-            for p in &parts[..parts.len() - 1] {
-                node = node
-                    .entry(p.to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                    .as_table_mut()
-                    .ok_or_else(|| ProfileError::Invalid(format!("{at}: {p} is not a table")))?;
-            }
-            let leaf = parts[parts.len() - 1];
+            let (node, leaf) =
+                keys::parent_of(&mut root, &o.key).map_err(|m| ProfileError::Invalid(format!("{at}: {m}")))?;
             // a source of another kind starts afresh: `sources.gps.kind=dataset` drops the
             // simulator's keys (scenario, seed), then `sources.gps.dir=…` fills the new kind
             if parts.len() == 3 && parts[0] == "sources" && leaf == "kind" && node.get("kind") != Some(&v) {
@@ -217,17 +210,6 @@ impl Profile {
 /// The top-level tables of a profile: a `--set` key starting with one of these is the
 /// profile's, any other the navigation configuration's.
 const PROFILE_SECTIONS: [&str; 5] = ["run", "sources", "faults", "nav", "process"];
-
-fn parse_literal(value: &str) -> Result<toml::Value, String> {
-    let doc = format!("v = {value}");
-    match doc.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
-        Err(_) if !value.is_empty() && value.chars().all(|c| !c.is_whitespace() && c != '"' && c != '=') => {
-            Ok(toml::Value::String(value.to_string()))
-        }
-        Err(e) => Err(e.message().to_string()),
-    }
-}
 
 #[cfg(test)]
 mod tests {

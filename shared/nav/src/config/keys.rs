@@ -338,6 +338,35 @@ pub fn locate<T: serde::de::DeserializeOwned>(value: toml::Value) -> Result<T, L
     })
 }
 
+/// The value of `--set KEY=VALUE`, by one rule for every key (navigation or launch profile):
+/// a TOML literal (`0.1`, `[0, 0, 1]`, `"a b"`, `true`), else a bare word — no whitespace,
+/// quote or `=`, such as `paper` or `/data/drive` — as a string.
+pub fn parse_literal(value: &str) -> Result<toml::Value, String> {
+    let doc = format!("v = {value}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
+        Err(_) if !value.is_empty() && value.chars().all(|c| !c.is_whitespace() && c != '"' && c != '=') => {
+            Ok(toml::Value::String(value.to_string()))
+        }
+        Err(e) => Err(format!("not a TOML value: {}", e.message())),
+    }
+}
+
+/// The table a dotted key's last part belongs in, made on the way where missing, and that
+/// part: where `--set a.b.c=v` writes. An error names the part that is not a table.
+pub fn parent_of<'a, 'k>(root: &'a mut toml::Table, key: &'k str) -> Result<(&'a mut toml::Table, &'k str), String> {
+    let (path, leaf) = key.rsplit_once('.').map_or(("", key), |(p, l)| (p, l));
+    let mut node = root;
+    for part in path.split('.').filter(|p| !p.is_empty()) {
+        node = node
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("{part} is not a table"))?;
+    }
+    Ok((node, leaf))
+}
+
 /// Every leaf key of a table by dotted path, with its value.
 pub fn flatten(table: &toml::Table) -> BTreeMap<String, toml::Value> {
     fn walk(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, toml::Value>) {
@@ -354,6 +383,33 @@ pub fn flatten(table: &toml::Table) -> BTreeMap<String, toml::Value> {
     let mut out = BTreeMap::new();
     walk("", table, &mut out);
     out
+}
+
+#[cfg(test)]
+mod set_tests {
+    use super::*;
+
+    #[test]
+    fn a_set_value_is_a_toml_literal_or_a_bare_word() {
+        assert_eq!(parse_literal("0.1"), Ok(toml::Value::Float(0.1)));
+        assert_eq!(parse_literal("paper"), Ok(toml::Value::String("paper".into())));
+        assert_eq!(parse_literal("/data/drive-2"), Ok(toml::Value::String("/data/drive-2".into())));
+        assert_eq!(parse_literal("\"a b\""), Ok(toml::Value::String("a b".into())));
+        assert!(parse_literal("a b").is_err_and(|e| e.starts_with("not a TOML value")));
+        assert!(parse_literal("").is_err());
+    }
+
+    #[test]
+    fn a_dotted_key_is_written_into_its_table_made_on_the_way() {
+        let mut root = toml::Table::new();
+        let (t, leaf) = parent_of(&mut root, "a.b.c").unwrap();
+        t.insert(leaf.to_string(), toml::Value::Integer(1));
+        assert_eq!(root["a"]["b"]["c"], toml::Value::Integer(1));
+        let (t, leaf) = parent_of(&mut root, "top").unwrap();
+        assert!(t.is_empty() || t.contains_key("a"));
+        assert_eq!(leaf, "top");
+        assert_eq!(parent_of(&mut root, "a.b.c.d").err().as_deref(), Some("c is not a table"));
+    }
 }
 
 #[cfg(test)]

@@ -188,7 +188,7 @@ impl NavConfig {
                 });
             };
             let bad = |message: String| ConfigError::BadValue { at: o.at(), key: key.into(), message };
-            let v = parse_literal(value).map_err(bad)?;
+            let v = keys::parse_literal(value).map_err(bad)?;
             if !keys::fits(&v, default) {
                 let optional = OPTIONAL_KEYS.iter().any(|(k, _)| *k == key);
                 let message = if optional {
@@ -203,12 +203,9 @@ impl NavConfig {
                 };
                 return Err(bad(message));
             }
-            let mut node = &mut root;
-            for part in key.split('.') {
-                let table = node.as_table_mut().ok_or_else(|| bad("not a table".into()))?;
-                node = table.entry(part.to_string()).or_insert(toml::Value::Boolean(false));
-            }
-            *node = v;
+            let table = root.as_table_mut().ok_or_else(|| ConfigError::Invalid("not a table".into()))?;
+            let (parent, leaf) = keys::parent_of(table, key).map_err(bad)?;
+            parent.insert(leaf.to_string(), v);
         }
         let c: NavConfig = keys::locate(root).map_err(|e| {
             // the last override of that key (or of a key inside it) is the one that failed
@@ -232,18 +229,6 @@ impl NavConfig {
 /// Keys whose absence in the serialised form means `None` (so `--set` may create them), with
 /// the shape of their value.
 const OPTIONAL_KEYS: [(&str, toml::Value); 1] = [("mag.declination_deg", toml::Value::Float(0.0))];
-
-fn parse_literal(value: &str) -> Result<toml::Value, String> {
-    let doc = format!("v = {value}");
-    match doc.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
-        // a bare word such as `paper` is a string
-        Err(_) if !value.is_empty() && value.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') => {
-            Ok(toml::Value::String(value.to_string()))
-        }
-        Err(e) => Err(format!("not a TOML value: {}", e.message())),
-    }
-}
 
 #[cfg(test)]
 mod tests {
