@@ -314,3 +314,27 @@ fn a_sensor_driver_lost_for_good_ends_its_stream_and_the_run_goes_on_without_it(
     let (worst, at) = worst_nav_error(&out);
     assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s");
 }
+
+#[test]
+fn a_restarted_filter_resumes_from_its_checkpoint_and_navigation_goes_on() {
+    let run = Run::start("restart-ekf", "tests/profiles/drive-restart.toml", &["--speed", "10"]);
+    let seen = follow(&run.prefix, 9000);
+    assert!(seen > 85.0, "the consumer's last solution is at {seen} s");
+    let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
+    signal(ekf, libc::SIGKILL);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(done.status.success(), "a run whose filter was restarted failed:\n{}", done.stderr);
+    assert!(done.stderr.contains("restarted ekf"), "no restart said:\n{}", done.stderr);
+    let log = std::fs::read_to_string(out.join("ekf.log")).unwrap_or_default();
+    assert!(log.contains("resuming from the checkpoint"), "the filter started afresh:\n{log}");
+    assert_clean(&out, &prefix);
+    let rows = solution(&out.join("solution.csv"));
+    assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
+    // not re-initialised: no alignment again, and what the filter knew it still knows
+    assert!(rows.iter().filter(|r| r.t > seen).all(|r| r.mode != strapnav_io::Mode::Align), "aligned again");
+    let (worst, at) = worst_nav_error(&out);
+    assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s");
+    for (t, err, s) in horizontal_errors(&out, strapnav_io::Mode::Fault) {
+        assert!(err <= 3.0 * s, "a FAULT row {err:.1} m off with σ {s:.1} m at t = {t:.2} s");
+    }
+}

@@ -6,6 +6,10 @@ use core::time::Duration;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
+use strapnav_nav::ekf::checkpoint::Checkpoint;
+
+/// Live: the filter's checkpoint is written this often (ns of event time).
+const CHECKPOINT_EVERY_NS: i64 = 1_000_000_000;
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -36,6 +40,25 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut ekf = Ekf::new(&spec.nav, spec.date);
     let fast = spec.timing.fast;
+    // live, a restart goes on from the last checkpoint (the strapdown never stopped); a
+    // replay is deterministic and is run again instead
+    let checkpoint = strapnav_node::checkpoint::path(&spec, &args.name);
+    if !fast {
+        match strapnav_node::checkpoint::read::<Checkpoint>(&checkpoint) {
+            Ok(Some(c)) => match ekf.resume(&c) {
+                Ok(()) => tracing::warn!(
+                    "{}: restarted: resuming from the checkpoint at t = {:.2} s (not re-initialised)",
+                    args.name,
+                    c.t_ns as f64 / 1e9
+                ),
+                Err(e) => tracing::warn!("{}: the checkpoint cannot be resumed from ({e}): starting afresh", args.name),
+            },
+            Ok(None) => {}
+            Err(e) => tracing::warn!("{}: unreadable checkpoint ({e}): starting afresh", args.name),
+        }
+    }
+    let mut checkpointed = i64::MIN;
+    let mut checkpoint_errors = 0u64;
     let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = out.ack_listener();
     let mut inputs = Vec::new();
@@ -101,9 +124,26 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 }
             }
             // everything before t is done; this event's outputs are tagged t
+            let mut emitted = false;
             for o in ekf.take_outputs() {
                 out.send_quiet(convert::ekf_to_msg(&o, t - 1))?;
                 outputs += 1;
+                emitted = true;
+            }
+            // live: what a restart resumes from, once a second of event time, right after an
+            // output (the estimate handed over)
+            if !fast
+                && emitted
+                && t.saturating_sub(checkpointed) >= CHECKPOINT_EVERY_NS
+                && let Some(c) = ekf.checkpoint()
+            {
+                checkpointed = t;
+                if let Err(e) = strapnav_node::checkpoint::write(&checkpoint, &c) {
+                    checkpoint_errors += 1;
+                    if checkpoint_errors == 1 {
+                        tracing::warn!("{}: cannot write the checkpoint {}: {e}", args.name, checkpoint.display());
+                    }
+                }
             }
         }
         // done through the low watermark, or up to the first event still queued there (flow

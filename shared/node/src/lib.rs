@@ -3,6 +3,7 @@
 //! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]), the recorder's
 //! log ([`log`]) and the opt-in latency trace ([`trace`]).
 
+pub mod checkpoint;
 pub mod convert;
 pub mod driver;
 pub mod inbox;

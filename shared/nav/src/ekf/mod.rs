@@ -14,6 +14,7 @@
 //! filter's cost no longer grows with the number of sensors.
 
 pub mod aiding;
+pub mod checkpoint;
 mod measurements;
 pub mod model;
 pub mod sparse;
@@ -70,6 +71,8 @@ pub struct EkfStats {
     /// gaps in the INS states longer than [`MAX_MEASUREMENT_AGE_NS`] (states lost on the way);
     /// the covariance is predicted across each
     pub ins_gaps: u64,
+    /// restarts resumed from a checkpoint
+    pub resumes: u64,
     /// corrections the strapdown applied later than t + D (live, under load); each is taken
     /// out of the error state only when an INS state shows it applied
     pub late_corrections: u64,
@@ -144,6 +147,8 @@ pub struct Ekf {
     seq: u64,
     out: Vec<EkfOutput>,
     epoch_flags: (bool, bool),
+    /// resumed from a checkpoint; the next INS state finishes it
+    resuming: bool,
     pub stats: EkfStats,
 }
 
@@ -181,6 +186,7 @@ impl Ekf {
             seq: 0,
             out: Vec::new(),
             epoch_flags: (false, false),
+            resuming: false,
             stats: EkfStats::default(),
         }
     }
@@ -374,6 +380,7 @@ impl Ekf {
             self.emit(s.t_ns);
             return;
         }
+        self.finish_resume(s);
         if self.ins.is_some_and(|p| s.t_ns - p.t_ns > MAX_MEASUREMENT_AGE_NS) {
             self.stats.ins_gaps += 1;
         }
