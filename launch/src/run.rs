@@ -193,7 +193,9 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         .with_context(|| format!("{}: the run cannot start", o.profile.display()))?;
     for e in std::fs::read_dir(&out)?.flatten() {
         let n = e.file_name().to_string_lossy().to_string();
-        if n.ends_with(".resume") || (n.ends_with(".log") && n != "messages.log") {
+        // the last run's logs and checkpoints (messages.log too: a restarted recorder appends
+        // to the log it finds, so a new run must not find one)
+        if n.ends_with(".resume") || n.ends_with(".log") {
             let _ = std::fs::remove_file(e.path());
         }
     }

@@ -316,17 +316,31 @@ fn a_sensor_driver_lost_for_good_ends_its_stream_and_the_run_goes_on_without_it(
 }
 
 #[test]
-fn a_restarted_filter_resumes_from_its_checkpoint_and_navigation_goes_on() {
+fn a_restarted_filter_resumes_from_its_checkpoint_and_a_restarted_recorder_appends_to_its_log() {
     let run = Run::start("restart-ekf", "tests/profiles/drive-restart.toml", &["--speed", "10"]);
     let seen = follow(&run.prefix, 9000);
     assert!(seen > 85.0, "the consumer's last solution is at {seen} s");
     let ekf = process_named(&run.out, "ekf").expect("the ekf runs"); // ok: test
     signal(ekf, libc::SIGKILL);
+    // later, the recorder
+    let later = follow(&run.prefix, 2000);
+    assert!(later > 10.0, "the consumer's last solution is at {later} s after the first");
+    let recorder = process_named(&run.out, "recorder").expect("the recorder runs"); // ok: test
+    signal(recorder, libc::SIGKILL);
     let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
-    assert!(done.status.success(), "a run whose filter was restarted failed:\n{}", done.stderr);
+    assert!(done.status.success(), "a run whose filter and recorder were restarted failed:\n{}", done.stderr);
     assert!(done.stderr.contains("restarted ekf"), "no restart said:\n{}", done.stderr);
+    assert!(done.stderr.contains("restarted recorder"), "no restart said:\n{}", done.stderr);
     let log = std::fs::read_to_string(out.join("ekf.log")).unwrap_or_default();
     assert!(log.contains("resuming from the checkpoint"), "the filter started afresh:\n{log}");
+    let log = std::fs::read_to_string(out.join("recorder.log")).unwrap_or_default();
+    assert!(log.contains("appending to"), "the recorder started a new log:\n{log}");
+    // the log holds the run from its start to its end (what came while the recorder was
+    // down, a live run's messages, is not there)
+    let rows = solution(&out.join("solution.csv"));
+    let (first, last) = (rows.first().map_or(f64::NAN, |r| r.t), rows.last().map_or(f64::NAN, |r| r.t));
+    assert!(first < 0.1 && last > 159.9, "solution.csv from {first} to {last} s");
+    assert!(rows.len() > 14_000, "{} rows of 16 000", rows.len());
     assert_clean(&out, &prefix);
     let rows = solution(&out.join("solution.csv"));
     assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
@@ -337,4 +351,26 @@ fn a_restarted_filter_resumes_from_its_checkpoint_and_navigation_goes_on() {
     for (t, err, s) in horizontal_errors(&out, strapnav_io::Mode::Fault) {
         assert!(err <= 3.0 * s, "a FAULT row {err:.1} m off with σ {s:.1} m at t = {t:.2} s");
     }
+}
+
+#[test]
+fn a_restarted_strapdown_resumes_from_its_checkpoint_without_aligning_again() {
+    // ×2: the restart (about half a second of wall time) is a gap the strapdown bridges
+    let run = Run::start("restart-strapdown", "tests/profiles/drive-restart.toml", &["--speed", "2"]);
+    let seen = follow(&run.prefix, 9000);
+    assert!(seen > 85.0, "the consumer's last solution is at {seen} s");
+    let pid = process_named(&run.out, "strapdown").expect("the strapdown runs"); // ok: test
+    signal(pid, libc::SIGKILL);
+    let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
+    assert!(done.status.success(), "a run whose strapdown was restarted failed:\n{}", done.stderr);
+    assert!(done.stderr.contains("restarted strapdown"), "no restart said:\n{}", done.stderr);
+    let log = std::fs::read_to_string(out.join("strapdown.log")).unwrap_or_default();
+    assert!(log.contains("resuming from the checkpoint"), "the strapdown started afresh:\n{log}");
+    assert_clean(&out, &prefix);
+    let rows = solution(&out.join("solution.csv"));
+    assert!(rows.iter().filter(|r| r.t > seen).all(|r| r.mode != strapnav_io::Mode::Align), "aligned again");
+    assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
+    assert!(rows.last().is_some_and(|r| r.t > 159.9), "the solution ends at {:?}", rows.last().map(|r| r.t));
+    let (worst, at) = worst_nav_error(&out);
+    assert!(worst < 10.0, "a NAV row {worst:.1} m off at t = {at:.2} s");
 }

@@ -49,7 +49,17 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let sol: Option<Sub<m::NavSolution>> = Some(bus.subscriber()?);
     let mode: Option<Sub<m::ModeChange>> = Some(bus.subscriber()?);
     let health: Option<Sub<m::Health>> = Some(bus.subscriber()?);
-    let mut log = LogWriter::create(&spec.out.log)?;
+    // a restarted recorder goes on with the log (a new run starts without one)
+    let (mut log, kept) = LogWriter::append(&spec.out.log)?;
+    if kept.frames > 0 || kept.dropped_bytes > 0 {
+        tracing::warn!(
+            "{}: restarted: appending to {} after its {} frames ({} bytes of a frame cut off removed)",
+            args.name,
+            spec.out.log.display(),
+            kept.frames,
+            kept.dropped_bytes
+        );
+    }
 
     let mut listeners = Vec::new();
     listeners.extend(imu.as_ref().map(|s| s.listener()));

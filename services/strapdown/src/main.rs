@@ -8,6 +8,7 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::pipeline::{is_published, solution_for};
 use strapnav_nav::strapdown::Strapdown;
+use strapnav_nav::strapdown::checkpoint::Checkpoint;
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -24,6 +25,9 @@ enum Ev {
 /// Live, before the first position: how long an input waits (wall time) for the other
 /// streams to reach its time. Nothing is published then, so waiting costs no latency.
 const STARTUP_BUDGET_NS: u64 = 2_000_000_000;
+/// Live: the strapdown's checkpoint is written this often (ns of event time): a restart bridges
+/// the time since (as any IMU gap, up to 2 s).
+const CHECKPOINT_EVERY_NS: i64 = 100_000_000;
 
 /// Live: an idle strapdown (no IMU sample) says it is alive this often (wall time).
 const IDLE_HEARTBEAT: Duration = Duration::from_millis(100);
@@ -49,6 +53,24 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let delay_ns = spec.nav.correction_delay_ns();
     let decimation = spec.nav.output.decimation;
     let fast = spec.timing.fast;
+    // live, a restart goes on navigating from the last checkpoint (no second alignment); a
+    // replay is deterministic and is run again instead
+    let checkpoint = strapnav_node::checkpoint::path(&spec, &args.name);
+    if !fast {
+        match strapnav_node::checkpoint::read::<Checkpoint>(&checkpoint) {
+            Ok(Some(c)) => match strapdown.resume(&c) {
+                Ok(()) => tracing::warn!(
+                    "{}: restarted: resuming from the checkpoint at t = {:.2} s (not aligning again)",
+                    args.name,
+                    c.t_ns as f64 / 1e9
+                ),
+                Err(e) => tracing::warn!("{}: the checkpoint cannot be resumed from ({e}): starting afresh", args.name),
+            },
+            Ok(None) => {}
+            Err(e) => tracing::warn!("{}: unreadable checkpoint ({e}): starting afresh", args.name),
+        }
+    }
+    let (mut checkpointed, mut checkpoint_errors) = (i64::MIN, 0u64);
     let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);
     let mut ekf_progress = i64::MIN;
     let mut epoch = 0u64;
@@ -177,6 +199,23 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                         ins_pub.send_quiet(convert::ins_to_msg(&state))?;
                         last_state_t = Some(state.t_ns);
                         sent = true;
+                        // live: what a restart resumes from, ten times a second of event time
+                        if !fast
+                            && state.t_ns.saturating_sub(checkpointed) >= CHECKPOINT_EVERY_NS
+                            && let Some(c) = strapdown.checkpoint()
+                        {
+                            checkpointed = state.t_ns;
+                            if let Err(e) = strapnav_node::checkpoint::write(&checkpoint, &c) {
+                                checkpoint_errors += 1;
+                                if checkpoint_errors == 1 {
+                                    tracing::warn!(
+                                        "{}: cannot write the checkpoint {}: {e}",
+                                        args.name,
+                                        checkpoint.display()
+                                    );
+                                }
+                            }
+                        }
                         if epoch.is_multiple_of(16) {
                             sol_pub.notify()?;
                             if let Some(tr) = &mut trace {

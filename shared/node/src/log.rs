@@ -38,10 +38,42 @@ pub struct LogWriter {
     frames: u64,
 }
 
+/// What [`LogWriter::append`] found in the log it goes on with.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Appended {
+    /// complete frames kept
+    pub frames: u64,
+    /// bytes after the last complete frame (a frame cut off by a crash), removed
+    pub dropped_bytes: u64,
+}
+
 impl LogWriter {
     pub fn create(path: &Path) -> Result<Self, LogError> {
         let f = File::create(path).map_err(|source| LogError::Io { path: path.into(), source })?;
         Ok(Self { path: path.into(), out: BufWriter::with_capacity(1 << 20, f), frames: 0 })
+    }
+
+    /// Go on with the log at `path` (a restarted recorder), or start one: whatever follows its
+    /// last complete frame (a frame the crash cut off, or a corrupt one and what came after)
+    /// is removed first, so the frames appended are read back after the old ones.
+    pub fn append(path: &Path) -> Result<(Self, Appended), LogError> {
+        let io = |source| LogError::Io { path: path.into(), source };
+        let len = match std::fs::metadata(path) {
+            Ok(m) => m.len(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Ok((Self::create(path)?, Appended::default()));
+            }
+            Err(e) => return Err(io(e)),
+        };
+        let mut reader = LogReader::open(path)?;
+        let frames = reader.by_ref().count() as u64;
+        let keep = reader.valid_bytes;
+        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+        f.set_len(keep).map_err(io)?;
+        drop(f);
+        let f = std::fs::OpenOptions::new().append(true).open(path).map_err(io)?;
+        let w = Self { path: path.into(), out: BufWriter::with_capacity(1 << 20, f), frames };
+        Ok((w, Appended { frames, dropped_bytes: len - keep }))
     }
 
     pub fn write<M: Message>(&mut self, m: &M) -> Result<(), LogError> {
@@ -92,12 +124,14 @@ pub struct LogReader {
     pub corrupt: u64,
     /// Bytes after the last complete frame (a crash mid-write).
     pub truncated: bool,
+    /// Bytes of the complete frames read so far (where the next frame starts).
+    pub valid_bytes: u64,
 }
 
 impl LogReader {
     pub fn open(path: &Path) -> Result<Self, LogError> {
         let f = File::open(path).map_err(|source| LogError::Io { path: path.into(), source })?;
-        Ok(Self { input: BufReader::with_capacity(1 << 20, f), corrupt: 0, truncated: false })
+        Ok(Self { input: BufReader::with_capacity(1 << 20, f), corrupt: 0, truncated: false, valid_bytes: 0 })
     }
 }
 
@@ -135,6 +169,7 @@ impl Iterator for LogReader {
             self.corrupt += 1;
             return None;
         }
+        self.valid_bytes += (HEADER + len) as u64;
         Some(Frame { topic, payload })
     }
 }
@@ -215,6 +250,36 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
 mod tests {
     use super::*;
     use strapnav_msgs::ImuSample;
+
+    #[test]
+    fn a_restarted_recorder_appends_after_the_last_complete_frame() {
+        let path = std::env::temp_dir().join(format!("strapnav-log-append-{}.bin", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let imu = |k: i64| ImuSample { t_ns: k, ..Default::default() };
+        // no log yet: a new one
+        let (mut w, kept) = LogWriter::append(&path).unwrap();
+        assert_eq!(kept, Appended::default());
+        for k in 0..5 {
+            w.write(&imu(k)).unwrap();
+        }
+        w.flush().unwrap();
+        drop(w);
+        // killed mid-write: half a frame at the end
+        let whole = std::fs::read(&path).unwrap();
+        let frame = whole.len() / 5;
+        std::fs::write(&path, [&whole[..], &whole[..frame / 2]].concat()).unwrap();
+        let (mut w, kept) = LogWriter::append(&path).unwrap();
+        assert_eq!(kept, Appended { frames: 5, dropped_bytes: (frame / 2) as u64 });
+        for k in 5..8 {
+            w.write(&imu(k)).unwrap();
+        }
+        w.flush().unwrap();
+        let mut r = LogReader::open(&path).unwrap();
+        let t: Vec<i64> = r.by_ref().filter_map(|f| f.decode::<ImuSample>()).map(|m| m.t_ns).collect();
+        assert_eq!(t, (0..8).collect::<Vec<_>>());
+        assert_eq!((r.corrupt, r.truncated), (0, false));
+        let _ = std::fs::remove_file(&path);
+    }
 
     #[test]
     fn frames_round_trip_and_a_crash_mid_write_loses_only_the_last_frame() {

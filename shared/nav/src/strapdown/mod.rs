@@ -14,6 +14,7 @@ use nalgebra::Vector3;
 use std::collections::VecDeque;
 
 mod align;
+pub mod checkpoint;
 use strapnav_earth::atmosphere::altitude_from_pressure;
 use strapnav_earth::magnetic::{CivilDate, MagneticField};
 use strapnav_earth::{Geodetic, radii};
@@ -36,6 +37,8 @@ pub struct StrapdownStats {
     /// Set when the samples arrive at a rate other than `imu.rate_hz` (the alignment's windows
     /// and the stationary detector are sized from it).
     pub imu_rate_mismatch: Option<String>,
+    /// restarts resumed from a checkpoint
+    pub resumes: u64,
 }
 
 /// Samples over which the IMU rate is checked against `imu.rate_hz`.
