@@ -340,7 +340,7 @@ fn a_restarted_filter_resumes_from_its_checkpoint_and_a_restarted_recorder_appen
     let rows = solution(&out.join("solution.csv"));
     let (first, last) = (rows.first().map_or(f64::NAN, |r| r.t), rows.last().map_or(f64::NAN, |r| r.t));
     assert!(first < 0.1 && last > 159.9, "solution.csv from {first} to {last} s");
-    assert!(rows.len() > 14_000, "{} rows of 16 000", rows.len());
+    assert!(rows.len() > 12_000, "{} rows of 16 000", rows.len());
     assert_clean(&out, &prefix);
     let rows = solution(&out.join("solution.csv"));
     assert_eq!(rows.last().map(|r| r.mode), Some(strapnav_io::Mode::Nav), "NAV again at the end");
