@@ -6,7 +6,8 @@
 //! (alignment, mechanization, damping loops, magnetometer aiding), an [`ekf::Ekf`] stage (the
 //! filter) and a [`supervisor::Supervisor`] (the mode machine), exchanging the messages of
 //! [`messages`]. The in-process [`pipeline::Pipeline`] runs them on the same schedule as the
-//! processes do, so `solve` and `run` are the same computation.
+//! processes do, so `solve` and `run` are the same computation; [`merge`] is the event-time
+//! merge with watermarks every consuming stage orders its inputs by.
 //!
 //! Conventions: NED navigation frame, FRD body frame, geodetic latitude/longitude in radians,
 //! ellipsoidal height in metres, SI units; attitude as the body-to-NED quaternion `q_bn`.
@@ -19,6 +20,7 @@ pub mod ekf;
 pub mod liveness;
 pub mod mag_aiding;
 pub mod mechanization;
+pub mod merge;
 pub mod messages;
 pub mod pipeline;
 pub mod stale;

@@ -1,5 +1,5 @@
 //! The runtime of a strapnav process: the run file every process reads ([`run`]), the wire ↔
-//! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`]), driver
+//! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`], the core's), driver
 //! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]), the recorder's
 //! log ([`log`]) and the opt-in latency trace ([`trace`]).
 
@@ -9,7 +9,8 @@ pub mod driver;
 pub mod inbox;
 pub mod lifecycle;
 pub mod log;
-pub mod merge;
+/// The event-time merge lives in the core (it is pure); here for the services that use it.
+pub use strapnav_nav::merge;
 pub mod run;
 pub mod source;
 pub mod trace;
