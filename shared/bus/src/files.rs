@@ -8,7 +8,8 @@
 
 use super::*;
 
-/// Who made the root folder: only one the run made is removed (and only when empty).
+/// Who made the root folder: only one the run made is removed (with what its dead nodes left
+/// in its iceoryx2 folders); a given one keeps everything not known to be the run's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RootOwner {
     /// The run made it (it did not exist): removed at the end when empty.
@@ -70,8 +71,9 @@ fn remove_if(
     }
 }
 
-/// Remove what a finished domain leaves: its global management segment, the root's empty
-/// iceoryx2 folders, and the root itself if the run made it and it is empty. Call only once no
+/// Remove what a finished domain leaves: its global management segment, the root's iceoryx2
+/// folders (empty ones only in a given root; with their contents in a root the run made, which
+/// holds nothing else), and the root itself if the run made it and it is then empty. Call only once no
 /// node of the domain is alive (after [`Bus::sweep_dead_nodes`] has removed the dead ones'
 /// resources). Nothing is removed by a wildcard; other files that begin with the prefix are
 /// returned in [`Cleanup::left`].
@@ -81,7 +83,12 @@ pub fn remove_run_files(bc: &BusConfig, owner: RootOwner) -> std::io::Result<Cle
         remove_if(&f, &mut c.removed, |p| std::fs::remove_file(p))?;
     }
     for d in root_folders(bc) {
-        remove_if(&d, &mut c.removed, |p| std::fs::remove_dir(p))?;
+        // a root the run made holds nothing but the run's own iceoryx2 files, all of dead nodes
+        // by now: what a dead node's clean-up left half done (two processes sweeping the same
+        // dead node at once, a driver killed again and again) goes with it
+        let f: fn(&StdPath) -> std::io::Result<()> =
+            if owner == RootOwner::Run { |p| std::fs::remove_dir_all(p) } else { |p| std::fs::remove_dir(p) };
+        remove_if(&d, &mut c.removed, f)?;
     }
     if owner == RootOwner::Run {
         remove_if(&bc.root, &mut c.removed, |p| std::fs::remove_dir(p))?;
@@ -130,6 +137,25 @@ pub fn restrict_global_mgmt(bc: &BusConfig) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_root_the_run_made_is_removed_with_what_dead_nodes_left_and_a_given_one_is_kept() {
+        let base = std::env::temp_dir().join(format!("strapnav-files-{}", std::process::id()));
+        for owner in [RootOwner::Run, RootOwner::Given] {
+            let root = base.join(format!("{owner:?}"));
+            let half_cleaned = root.join("nodes").join("1109194326318599389866992082450");
+            std::fs::create_dir_all(&half_cleaned).unwrap();
+            std::fs::write(half_cleaned.join("x_node.details"), "").unwrap();
+            std::fs::write(root.join("nodes").join("x.node_monitor"), "").unwrap();
+            let bc = BusConfig { prefix: "snt_files_x_".into(), root: root.clone(), lossless: false };
+            let c = remove_run_files(&bc, owner).unwrap();
+            match owner {
+                RootOwner::Run => assert!(!root.exists() && c.left.is_empty(), "{c:?}"),
+                RootOwner::Given => assert!(half_cleaned.exists() && !c.left.is_empty(), "{c:?}"),
+            }
+        }
+        let _ = std::fs::remove_dir_all(&base);
+    }
 
     #[test]
     fn the_management_segment_is_matched_by_its_exact_name_only() {
