@@ -42,23 +42,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let fast = spec.timing.fast;
     // live, a restart goes on from the last checkpoint (the strapdown never stopped); a
     // replay is deterministic and is run again instead
-    let checkpoint = strapnav_node::checkpoint::path(&spec, &args.name);
+    let path = strapnav_node::checkpoint::path(&spec, &args.name);
     if !fast {
-        match strapnav_node::checkpoint::read::<Checkpoint>(&checkpoint) {
-            Ok(Some(c)) => match ekf.resume(&c) {
-                Ok(()) => tracing::warn!(
-                    "{}: restarted: resuming from the checkpoint at t = {:.2} s (not re-initialised)",
-                    args.name,
-                    c.t_ns as f64 / 1e9
-                ),
-                Err(e) => tracing::warn!("{}: the checkpoint cannot be resumed from ({e}): starting afresh", args.name),
-            },
-            Ok(None) => {}
-            Err(e) => tracing::warn!("{}: unreadable checkpoint ({e}): starting afresh", args.name),
-        }
+        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| ekf.resume(c));
     }
-    let mut checkpointed = i64::MIN;
-    let mut checkpoint_errors = 0u64;
+    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
     let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
     let ack = out.ack_listener();
     let mut inputs = Vec::new();
@@ -132,18 +120,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             }
             // live: what a restart resumes from, once a second of event time, right after an
             // output (the estimate handed over)
-            if !fast
-                && emitted
-                && t.saturating_sub(checkpointed) >= CHECKPOINT_EVERY_NS
-                && let Some(c) = ekf.checkpoint()
-            {
-                checkpointed = t;
-                if let Err(e) = strapnav_node::checkpoint::write(&checkpoint, &c) {
-                    checkpoint_errors += 1;
-                    if checkpoint_errors == 1 {
-                        tracing::warn!("{}: cannot write the checkpoint {}: {e}", args.name, checkpoint.display());
-                    }
-                }
+            if !fast && emitted {
+                checkpoints.offer(t, || ekf.checkpoint());
             }
         }
         // done through the low watermark, or up to the first event still queued there (flow

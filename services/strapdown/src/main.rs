@@ -55,22 +55,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let fast = spec.timing.fast;
     // live, a restart goes on navigating from the last checkpoint (no second alignment); a
     // replay is deterministic and is run again instead
-    let checkpoint = strapnav_node::checkpoint::path(&spec, &args.name);
+    let path = strapnav_node::checkpoint::path(&spec, &args.name);
     if !fast {
-        match strapnav_node::checkpoint::read::<Checkpoint>(&checkpoint) {
-            Ok(Some(c)) => match strapdown.resume(&c) {
-                Ok(()) => tracing::warn!(
-                    "{}: restarted: resuming from the checkpoint at t = {:.2} s (not aligning again)",
-                    args.name,
-                    c.t_ns as f64 / 1e9
-                ),
-                Err(e) => tracing::warn!("{}: the checkpoint cannot be resumed from ({e}): starting afresh", args.name),
-            },
-            Ok(None) => {}
-            Err(e) => tracing::warn!("{}: unreadable checkpoint ({e}): starting afresh", args.name),
-        }
+        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| strapdown.resume(c));
     }
-    let (mut checkpointed, mut checkpoint_errors) = (i64::MIN, 0u64);
+    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
     let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);
     let mut ekf_progress = i64::MIN;
     let mut epoch = 0u64;
@@ -200,21 +189,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                         last_state_t = Some(state.t_ns);
                         sent = true;
                         // live: what a restart resumes from, ten times a second of event time
-                        if !fast
-                            && state.t_ns.saturating_sub(checkpointed) >= CHECKPOINT_EVERY_NS
-                            && let Some(c) = strapdown.checkpoint()
-                        {
-                            checkpointed = state.t_ns;
-                            if let Err(e) = strapnav_node::checkpoint::write(&checkpoint, &c) {
-                                checkpoint_errors += 1;
-                                if checkpoint_errors == 1 {
-                                    tracing::warn!(
-                                        "{}: cannot write the checkpoint {}: {e}",
-                                        args.name,
-                                        checkpoint.display()
-                                    );
-                                }
-                            }
+                        if !fast {
+                            checkpoints.offer(state.t_ns, || strapdown.checkpoint());
                         }
                         if epoch.is_multiple_of(16) {
                             sol_pub.notify()?;

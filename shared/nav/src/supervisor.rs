@@ -192,17 +192,10 @@ impl Supervisor {
                     let fused = self.last_fused_ns.is_some_and(|f| t_ns - f < self.timeout_ns);
                     if navigating && fused {
                         self.leave_fault(t_ns, Reason::FilterCorrected);
-                        return;
-                    }
-                    self.leave_fault(t_ns, Reason::FilterResumed);
-                    if navigating {
-                        self.awaiting_fusion = true;
-                        if self.mode == Mode::Nav {
-                            self.mode = Mode::Outage;
-                            if let Some(c) = self.changes.last_mut() {
-                                c.mode = Mode::Outage;
-                            }
-                        }
+                    } else {
+                        // OUTAGE until a fused fix (leave_fault sees it awaited)
+                        self.awaiting_fusion = navigating;
+                        self.leave_fault(t_ns, Reason::FilterResumed);
                     }
                 }
             }

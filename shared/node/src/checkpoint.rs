@@ -35,6 +35,58 @@ pub fn read<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, String> {
         .map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// A restart: resume with `resume` from process `name`'s checkpoint when there is one, and say
+/// so (or why it starts afresh). `t_ns` tells the checkpoint's event time.
+pub fn resume_from<T: DeserializeOwned, E: std::fmt::Display>(
+    path: &Path,
+    name: &str,
+    t_ns: impl Fn(&T) -> i64,
+    resume: impl FnOnce(&T) -> Result<(), E>,
+) {
+    match read::<T>(path) {
+        Ok(Some(c)) => match resume(&c) {
+            Ok(()) => tracing::warn!(
+                "{name}: restarted: resuming from the checkpoint at t = {:.2} s (not starting afresh)",
+                t_ns(&c) as f64 / 1e9
+            ),
+            Err(e) => tracing::warn!("{name}: the checkpoint cannot be resumed from ({e}): starting afresh"),
+        },
+        Ok(None) => {}
+        Err(e) => tracing::warn!("{name}: unreadable checkpoint ({e}): starting afresh"),
+    }
+}
+
+/// Writes a process's checkpoint at most once per `every_ns` of event time; a failure is
+/// said once and counted (it only makes a restart start afresh).
+pub struct Writer {
+    path: PathBuf,
+    name: String,
+    every_ns: i64,
+    last_ns: i64,
+    pub errors: u64,
+}
+
+impl Writer {
+    pub fn new(path: PathBuf, name: &str, every_ns: i64) -> Self {
+        Self { path, name: name.to_string(), every_ns, last_ns: i64::MIN, errors: 0 }
+    }
+
+    /// At event time `t_ns`: write what `value` gives if the last write is `every_ns` old.
+    pub fn offer<T: Serialize>(&mut self, t_ns: i64, value: impl FnOnce() -> Option<T>) {
+        if t_ns.saturating_sub(self.last_ns) < self.every_ns {
+            return;
+        }
+        let Some(v) = value() else { return };
+        self.last_ns = t_ns;
+        if let Err(e) = write(&self.path, &v) {
+            self.errors += 1;
+            if self.errors == 1 {
+                tracing::warn!("{}: cannot write the checkpoint {}: {e}", self.name, self.path.display());
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

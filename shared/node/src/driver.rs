@@ -28,7 +28,7 @@ const CHECKPOINT_EVERY: u64 = 1000;
 
 /// The file where a driver notes how far it got (for a restart).
 pub fn checkpoint_path(spec: &RunSpec, name: &str) -> PathBuf {
-    spec.out.dir.join(format!(".{name}.resume"))
+    crate::checkpoint::path(spec, name)
 }
 
 fn read_checkpoint(path: &Path) -> Option<i64> {
