@@ -23,6 +23,7 @@ pub mod mechanization;
 pub mod merge;
 pub mod messages;
 pub mod pipeline;
+pub mod runner;
 pub mod stale;
 pub mod stationary;
 pub mod strapdown;

@@ -6,49 +6,21 @@
 
 use crate::config::{ConfigError, NavConfig};
 use crate::ekf::{Ekf, EkfStats};
-use crate::messages::{InsPhase, InsState, Mode, ModeChange};
+use crate::messages::{EkfOutput, InsPhase, InsState, Mode, ModeChange};
+use crate::runner::stages::{
+    Epoch, FilterInput, StrapdownStage, SupervisorInput, filter_streams, strapdown_streams, supervisor_streams,
+};
+use crate::runner::{Order, Runner, Step, Wait};
 use crate::stale::{self, Sigmas};
 use crate::strapdown::{Strapdown, StrapdownStats};
 use crate::supervisor::Supervisor;
-use crate::types::{BaroSample, GpsFix, ImuSample, InputError, MagSample};
+use crate::types::InputError;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 use strapnav_earth::Geodetic;
 use strapnav_earth::magnetic::CivilDate;
 
-/// One input of the pipeline.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Input {
-    Imu(ImuSample),
-    Gps(GpsFix),
-    Baro(BaroSample),
-    Mag(MagSample),
-}
-
-impl Input {
-    pub fn t_ns(&self) -> i64 {
-        match self {
-            Input::Imu(s) => s.t_ns,
-            Input::Gps(s) => s.t_ns,
-            Input::Baro(s) => s.t_ns,
-            Input::Mag(s) => s.t_ns,
-        }
-    }
-
-    /// Order of streams at equal time.
-    pub fn priority(&self) -> u8 {
-        match self {
-            Input::Imu(_) => 0,
-            Input::Gps(_) => 1,
-            Input::Baro(_) => 2,
-            Input::Mag(_) => 3,
-        }
-    }
-
-    fn sensor(&self) -> usize {
-        self.priority() as usize
-    }
-}
+pub use crate::runner::stages::Input;
 
 /// A published navigation solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,12 +100,24 @@ pub struct PipelineStats {
     pub mode_changes: Vec<ModeChange>,
 }
 
+/// The three stages on three [`Runner`]s in replay order, wired as the processes are by the
+/// bus: the strapdown's states go to the filter and the supervisor, the filter's outputs and
+/// progress back to the strapdown (its gate) and on to the supervisor, and every stream's
+/// heartbeats and END as the services send them. So this computes what the processes compute,
+/// by construction; `tests/runner.rs` of the replay crate checks it against the plain
+/// sequential schedule.
 pub struct Pipeline {
-    strapdown: Strapdown,
+    strapdown: Runner<Input>,
+    strapdown_stage: StrapdownStage,
+    filter: Runner<FilterInput>,
     ekf: Ekf,
+    supervision: Runner<SupervisorInput>,
     supervisor: Supervisor,
-    decimation: u32,
-    epoch: u64,
+    /// the filter's progress last passed on (its heartbeat)
+    filter_progress: i64,
+    /// the state and filter streams' END passed on
+    states_ended: bool,
+    outputs_ended: bool,
     last_t: [Option<i64>; 4],
     /// rows waiting for the supervisor to pass their time
     pending: VecDeque<Solution>,
@@ -141,6 +125,10 @@ pub struct Pipeline {
     modes: Vec<ModeChange>,
     last_state: Option<InsState>,
     stats: PipelineStats,
+    // reused output buffers
+    epochs: Vec<Epoch>,
+    outputs: Vec<EkfOutput>,
+    changes: Vec<ModeChange>,
 }
 
 impl Pipeline {
@@ -148,17 +136,24 @@ impl Pipeline {
     pub fn new(cfg: &NavConfig, date: CivilDate) -> Result<Self, ConfigError> {
         cfg.validate()?;
         Ok(Self {
-            strapdown: Strapdown::new(cfg, date),
+            strapdown: Runner::new(strapdown_streams::COUNT).gated(strapdown_streams::IMU, cfg.correction_delay_ns()),
+            strapdown_stage: StrapdownStage::new(Strapdown::new(cfg, date), cfg.output.decimation),
+            filter: Runner::new(filter_streams::COUNT),
             ekf: Ekf::new(cfg, date),
+            supervision: Runner::new(supervisor_streams::COUNT),
             supervisor: Supervisor::new(cfg),
-            decimation: cfg.output.decimation,
-            epoch: 0,
+            filter_progress: i64::MIN,
+            states_ended: false,
+            outputs_ended: false,
             last_t: [None; 4],
             pending: VecDeque::new(),
             ready: Vec::new(),
             modes: Vec::new(),
             last_state: None,
             stats: PipelineStats::default(),
+            epochs: Vec::new(),
+            outputs: Vec::new(),
+            changes: Vec::new(),
         })
     }
 
@@ -169,11 +164,12 @@ impl Pipeline {
         }
     }
 
-    /// Take one input. Inputs out of time order on their own stream, or invalid, are refused
-    /// (counted, reported) and change nothing.
+    /// Take one input. Inputs must come in event-time order (any stream order at equal
+    /// time); one out of time order (on its own stream, or older than another stream's latest),
+    /// or invalid, is refused (counted, reported) and changes nothing.
     pub fn push(&mut self, input: &Input) {
         let t = input.t_ns();
-        let k = input.sensor();
+        let k = input.stream();
         if let Some(prev) = self.last_t[k]
             && t <= prev
         {
@@ -181,45 +177,134 @@ impl Pipeline {
             self.refuse(k, InputError::TimeNotIncreasing { sensor, t_ns: t, previous_ns: prev });
             return;
         }
-        // every input before t is in: rows before t get their mode
-        self.release_before(t);
-        let result = match input {
-            Input::Imu(s) => self.on_imu(s),
-            Input::Gps(f) => {
-                self.supervisor.on_gps(f);
-                self.strapdown.on_gps(f).and_then(|_| self.ekf.on_gps(f))
-            }
-            Input::Baro(b) => self.strapdown.on_baro(b).and_then(|_| self.ekf.on_baro(b)),
-            Input::Mag(m) => self.strapdown.on_mag(m).and_then(|_| self.ekf.on_mag(m)),
-        };
-        match result {
-            Ok(()) => self.last_t[k] = Some(t),
-            Err(e) => self.refuse(k, e),
-        }
-        self.route();
-    }
-
-    fn on_imu(&mut self, s: &ImuSample) -> Result<(), InputError> {
-        let state = self.strapdown.on_imu(s)?;
-        self.epoch += 1;
-        if is_published(self.epoch, self.decimation)
-            && let Some(row) = solution_for(&self.strapdown, &state)
+        // every other stream was told it has nothing more before the latest input: one older
+        // than that would be taken for a duplicate, so it is refused, and said so
+        if let Some(latest) = self.last_t.iter().flatten().max().copied()
+            && t < latest
         {
-            self.pending.push_back(row);
+            let sensor = ["imu", "gps", "baro", "mag"][k];
+            self.refuse(k, InputError::OutOfOrder { sensor, t_ns: t, latest_ns: latest });
+            return;
         }
-        self.ekf.on_ins(&state);
-        self.supervisor.on_ins(&state);
-        self.last_state = Some(state);
-        Ok(())
+        self.last_t[k] = Some(t);
+        // as the drivers publish: the input on its stream; every other stream is known to
+        // have nothing more before t (its next input comes at t or later)
+        let m = self.strapdown.merger_mut();
+        for j in 0..strapdown_streams::COUNT {
+            if j == k {
+                m.push(k, t, *input);
+            } else {
+                m.heartbeat(j, t - 1);
+            }
+        }
+        let aiding = match input {
+            Input::Imu(_) => None,
+            Input::Gps(f) => Some(FilterInput::Gps(*f)),
+            Input::Baro(b) => Some(FilterInput::Baro(*b)),
+            Input::Mag(x) => Some(FilterInput::Mag(*x)),
+        };
+        let m = self.filter.merger_mut();
+        for j in [filter_streams::GPS, filter_streams::BARO, filter_streams::MAG] {
+            match aiding {
+                Some(a) if j == k => m.push(j, t, a),
+                _ => m.heartbeat(j, t - 1),
+            }
+        }
+        let m = self.supervision.merger_mut();
+        match input {
+            Input::Gps(f) => m.push(supervisor_streams::GPS, t, SupervisorInput::Gps(*f)),
+            _ => m.heartbeat(supervisor_streams::GPS, t - 1),
+        }
+        self.run();
     }
 
-    /// Filter outputs to the strapdown (applied after D) and the supervisor; mode changes logged.
-    fn route(&mut self) {
-        for o in self.ekf.take_outputs() {
-            self.strapdown.on_ekf(&o);
-            self.supervisor.on_ekf(&o);
+    /// Run the three stages until none can go on, then settle the rows the supervisor has
+    /// passed.
+    fn run(&mut self) {
+        loop {
+            let moved = self.run_strapdown() | self.run_filter() | self.run_supervisor();
+            if !moved {
+                break;
+            }
         }
-        self.modes.extend(self.supervisor.take_changes());
+        let through = self.supervision.progress(Order::Replay);
+        self.release_through(through);
+    }
+
+    fn run_strapdown(&mut self) -> bool {
+        let mut moved = false;
+        loop {
+            match self.strapdown.step(&mut self.strapdown_stage, Order::Replay, 0, |_| true, &mut self.epochs) {
+                Step::Handled { stream, result, .. } => {
+                    moved = true;
+                    if let Err(e) = result {
+                        self.refuse(stream, e);
+                    }
+                    for e in self.epochs.drain(..) {
+                        if let Some(row) = e.solution {
+                            self.pending.push_back(row);
+                        }
+                        let t = e.state.t_ns;
+                        self.filter.merger_mut().push(filter_streams::INS, t, FilterInput::Ins(e.state));
+                        self.supervision.merger_mut().push(supervisor_streams::INS, t, SupervisorInput::Ins(e.state));
+                        self.last_state = Some(e.state);
+                    }
+                }
+                Step::Wait(Wait::Gated { announce: Some(t), .. }) => {
+                    self.filter.merger_mut().heartbeat(filter_streams::INS, t);
+                    self.supervision.merger_mut().heartbeat(supervisor_streams::INS, t);
+                    return true;
+                }
+                Step::Wait(_) => break,
+            }
+        }
+        if self.strapdown.finished() && !self.states_ended {
+            self.states_ended = true;
+            self.filter.merger_mut().end(filter_streams::INS);
+            self.supervision.merger_mut().end(supervisor_streams::INS);
+            moved = true;
+        }
+        moved
+    }
+
+    fn run_filter(&mut self) -> bool {
+        let mut moved = false;
+        while let Step::Handled { t_ns, .. } =
+            self.filter.step(&mut self.ekf, Order::Replay, 0, |_| true, &mut self.outputs)
+        {
+            moved = true;
+            // each output says "done through t − 1" (the service's progress field)
+            self.strapdown.feedback(t_ns - 1);
+            for o in self.outputs.drain(..) {
+                self.strapdown_stage.strapdown.on_ekf(&o);
+                self.supervision.merger_mut().push(supervisor_streams::EKF, o.t_ns, SupervisorInput::Ekf(o));
+            }
+        }
+        let progress = self.filter.progress(Order::Replay);
+        if progress > self.filter_progress {
+            self.filter_progress = progress;
+            self.strapdown.feedback(progress);
+            self.supervision.merger_mut().heartbeat(supervisor_streams::EKF, progress);
+            moved = true;
+        }
+        if self.filter.finished() && !self.outputs_ended {
+            self.outputs_ended = true;
+            self.strapdown.feedback(i64::MAX);
+            self.supervision.merger_mut().end(supervisor_streams::EKF);
+            moved = true;
+        }
+        moved
+    }
+
+    fn run_supervisor(&mut self) -> bool {
+        let mut moved = false;
+        while let Step::Handled { .. } =
+            self.supervision.step(&mut self.supervisor, Order::Replay, 0, |_| true, &mut self.changes)
+        {
+            moved = true;
+            self.modes.append(&mut self.changes);
+        }
+        moved
     }
 
     /// Mode at time `t` (the last change at or before it).
@@ -231,8 +316,9 @@ impl Pipeline {
         }
     }
 
-    fn release_before(&mut self, t_ns: i64) {
-        while self.pending.front().is_some_and(|r| r.t_ns < t_ns) {
+    /// Rows up to `t_ns` get their mode: the supervisor has handled everything up to then.
+    fn release_through(&mut self, t_ns: i64) {
+        while self.pending.front().is_some_and(|r| r.t_ns <= t_ns) {
             if let Some(mut r) = self.pending.pop_front() {
                 r.mode = self.mode_at(r.t_ns);
                 self.ready.push(r);
@@ -246,16 +332,24 @@ impl Pipeline {
         std::mem::take(&mut self.ready)
     }
 
-    /// End of input: settle the remaining rows and return the counters.
+    /// End of input: every stream ends, the stages finish, the remaining rows are settled.
     pub fn finish(&mut self) -> Vec<Solution> {
-        self.release_before(i64::MAX);
+        for j in 0..strapdown_streams::COUNT {
+            self.strapdown.merger_mut().end(j);
+        }
+        for j in [filter_streams::GPS, filter_streams::BARO, filter_streams::MAG] {
+            self.filter.merger_mut().end(j);
+        }
+        self.supervision.merger_mut().end(supervisor_streams::GPS);
+        self.run();
+        self.release_through(i64::MAX);
         self.take_solutions()
     }
 
     /// Counters so far (stage counters copied in).
     pub fn stats(&self) -> PipelineStats {
         let mut s = self.stats.clone();
-        s.strapdown = self.strapdown.stats.clone();
+        s.strapdown = self.strapdown_stage.strapdown.stats.clone();
         s.ekf = self.ekf.stats.clone();
         s.mode_changes = self.modes.clone();
         s
@@ -271,6 +365,6 @@ impl Pipeline {
         &self.ekf
     }
     pub fn strapdown(&self) -> &Strapdown {
-        &self.strapdown
+        &self.strapdown_stage.strapdown
     }
 }

@@ -12,6 +12,11 @@ pub enum InputError {
     NonFinite { sensor: &'static str, t_ns: i64, what: &'static str },
     #[error("{sensor} sample at t = {t_ns} ns does not come after the previous one (t = {previous_ns} ns)")]
     TimeNotIncreasing { sensor: &'static str, t_ns: i64, previous_ns: i64 },
+    #[error(
+        "{sensor} sample at t = {t_ns} ns comes after an input of another sensor at t = {latest_ns} ns: \
+         inputs must come in event-time order"
+    )]
+    OutOfOrder { sensor: &'static str, t_ns: i64, latest_ns: i64 },
     #[error("{sensor} sample at t = {t_ns} ns: {what} = {value} is out of range")]
     OutOfRange { sensor: &'static str, t_ns: i64, what: &'static str, value: f64 },
 }

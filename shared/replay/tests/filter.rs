@@ -304,7 +304,12 @@ fn bad_samples_are_refused_without_corrupting_state() {
     // the same stream with garbage spliced in
     let mut dirty = Vec::new();
     let mut injected = [0u64; 4];
+    // a bad fix 1 ns after a good one goes in after every input at the good one's time
+    let mut bad_fix: Option<Input> = None;
     for (k, i) in run.inputs.iter().enumerate() {
+        if bad_fix.is_some_and(|b| i.t_ns() > b.t_ns()) {
+            dirty.extend(bad_fix.take());
+        }
         dirty.push(*i);
         if k % 5000 == 100
             && let Input::Imu(s) = i
@@ -321,14 +326,17 @@ fn bad_samples_are_refused_without_corrupting_state() {
             let mut bad = *f;
             bad.t_ns += 1;
             bad.pos.lat_rad = f64::NAN;
-            dirty.push(Input::Gps(bad));
+            bad_fix = Some(Input::Gps(bad));
             injected[1] += 1;
         }
     }
+    dirty.extend(bad_fix);
     let (out, stats) = solve_inputs(&dirty, &cfg, s.scenario.date);
     assert_eq!(stats.refused, injected, "every bad sample counted: {:?}", stats.refusals.first());
     assert_eq!(out.len(), clean.len());
-    assert!(out.iter().zip(&clean).all(|(a, b)| a == b), "the solution is untouched");
+    if let Some((a, b)) = out.iter().zip(&clean).find(|(a, b)| a != b) {
+        panic!("the solution is untouched: {a:?} vs {b:?}");
+    }
 }
 
 #[test]

@@ -1,0 +1,191 @@
+//! The three consuming stages as [`Stage`]s: their inputs (one enum each, the variant's
+//! position being the stream's priority at equal time) and their outputs.
+
+use super::Stage;
+use crate::ekf::Ekf;
+use crate::messages::{EkfOutput, InsState, ModeChange};
+use crate::pipeline::{Solution, is_published, solution_for};
+use crate::strapdown::Strapdown;
+use crate::supervisor::Supervisor;
+use crate::types::{BaroSample, GpsFix, ImuSample, InputError, MagSample};
+
+/// A sensor input: the strapdown's streams (and the pipeline's inputs), IMU first at equal time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Input {
+    Imu(ImuSample),
+    Gps(GpsFix),
+    Baro(BaroSample),
+    Mag(MagSample),
+}
+
+impl Input {
+    pub fn t_ns(&self) -> i64 {
+        match self {
+            Input::Imu(s) => s.t_ns,
+            Input::Gps(s) => s.t_ns,
+            Input::Baro(s) => s.t_ns,
+            Input::Mag(s) => s.t_ns,
+        }
+    }
+
+    /// Order of streams at equal time, and the stream's index in a runner.
+    pub fn priority(&self) -> u8 {
+        match self {
+            Input::Imu(_) => 0,
+            Input::Gps(_) => 1,
+            Input::Baro(_) => 2,
+            Input::Mag(_) => 3,
+        }
+    }
+
+    /// The stream's index (= priority).
+    pub fn stream(&self) -> usize {
+        usize::from(self.priority())
+    }
+}
+
+/// Stream indices of the strapdown's runner.
+pub mod strapdown_streams {
+    pub const IMU: usize = 0;
+    pub const GPS: usize = 1;
+    pub const BARO: usize = 2;
+    pub const MAG: usize = 3;
+    pub const COUNT: usize = 4;
+}
+
+/// One IMU epoch of the strapdown: the state every epoch gives, and the solution when the
+/// epoch is published (decimation) and there is a position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Epoch {
+    pub state: InsState,
+    pub solution: Option<Solution>,
+    /// On the first solution: how many IMU epochs came before it without a position (nothing
+    /// to publish without one), when any did.
+    pub first_after: Option<u64>,
+}
+
+/// The strapdown with its publishing rule (which epochs give a solution row).
+pub struct StrapdownStage {
+    pub strapdown: Strapdown,
+    decimation: u32,
+    /// accepted IMU samples (1-based epoch numbers)
+    epochs: u64,
+    /// epochs before the first solution, and solutions published
+    unpublished: u64,
+    published: u64,
+}
+
+impl StrapdownStage {
+    pub fn new(strapdown: Strapdown, decimation: u32) -> Self {
+        Self { strapdown, decimation, epochs: 0, unpublished: 0, published: 0 }
+    }
+
+    /// Accepted IMU samples so far.
+    pub fn epochs(&self) -> u64 {
+        self.epochs
+    }
+
+    /// Solutions published so far.
+    pub fn published(&self) -> u64 {
+        self.published
+    }
+}
+
+impl Stage for StrapdownStage {
+    type In = Input;
+    type Out = Epoch;
+
+    fn on(&mut self, _t_ns: i64, input: Input, out: &mut Vec<Epoch>) -> Result<(), InputError> {
+        match input {
+            Input::Imu(s) => {
+                let state = self.strapdown.on_imu(&s)?;
+                self.epochs += 1;
+                let row = solution_for(&self.strapdown, &state);
+                let first_after = match (&row, self.published) {
+                    (None, 0) => {
+                        self.unpublished += 1;
+                        None
+                    }
+                    (Some(_), 0) if self.unpublished > 0 => Some(std::mem::take(&mut self.unpublished)),
+                    _ => None,
+                };
+                let solution = row.filter(|_| is_published(self.epochs, self.decimation));
+                self.published += u64::from(solution.is_some());
+                out.push(Epoch { state, solution, first_after });
+                Ok(())
+            }
+            Input::Gps(f) => self.strapdown.on_gps(&f),
+            Input::Baro(b) => self.strapdown.on_baro(&b),
+            Input::Mag(m) => self.strapdown.on_mag(&m),
+        }
+    }
+}
+
+/// The filter's inputs: the strapdown's states first at equal time (a measurement meets the
+/// state of its time), then the aiding sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FilterInput {
+    Ins(InsState),
+    Gps(GpsFix),
+    Baro(BaroSample),
+    Mag(MagSample),
+}
+
+/// Stream indices of the filter's runner.
+pub mod filter_streams {
+    pub const INS: usize = 0;
+    pub const GPS: usize = 1;
+    pub const BARO: usize = 2;
+    pub const MAG: usize = 3;
+    pub const COUNT: usize = 4;
+}
+
+impl Stage for Ekf {
+    type In = FilterInput;
+    type Out = EkfOutput;
+
+    fn on(&mut self, _t_ns: i64, input: FilterInput, out: &mut Vec<EkfOutput>) -> Result<(), InputError> {
+        let r = match input {
+            FilterInput::Ins(s) => {
+                self.on_ins(&s);
+                Ok(())
+            }
+            FilterInput::Gps(f) => self.on_gps(&f),
+            FilterInput::Baro(b) => self.on_baro(&b),
+            FilterInput::Mag(m) => self.on_mag(&m),
+        };
+        out.extend(self.take_outputs());
+        r
+    }
+}
+
+/// The supervisor's inputs: states, GPS, then the filter's outputs (they answer the GPS).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SupervisorInput {
+    Ins(InsState),
+    Gps(GpsFix),
+    Ekf(EkfOutput),
+}
+
+/// Stream indices of the supervisor's runner.
+pub mod supervisor_streams {
+    pub const INS: usize = 0;
+    pub const GPS: usize = 1;
+    pub const EKF: usize = 2;
+    pub const COUNT: usize = 3;
+}
+
+impl Stage for Supervisor {
+    type In = SupervisorInput;
+    type Out = ModeChange;
+
+    fn on(&mut self, _t_ns: i64, input: SupervisorInput, out: &mut Vec<ModeChange>) -> Result<(), InputError> {
+        match input {
+            SupervisorInput::Ins(s) => self.on_ins(&s),
+            SupervisorInput::Gps(f) => self.on_gps(&f),
+            SupervisorInput::Ekf(o) => self.on_ekf(&o),
+        }
+        out.extend(self.take_changes());
+        Ok(())
+    }
+}
