@@ -7,21 +7,18 @@ use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
 use strapnav_nav::ekf::checkpoint::Checkpoint;
+use strapnav_nav::runner::stages::{FilterInput, filter_streams as streams};
+use strapnav_node::convert;
+use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost, warn_refused};
+use strapnav_node::lifecycle::{Outlet, handshake, linger};
+use strapnav_node::{LiveOrder, Order, Runner, Sensor, Step, Wait};
 
 /// Live: the filter's checkpoint is written this often (ns of event time).
 const CHECKPOINT_EVERY_NS: i64 = 1_000_000_000;
-use strapnav_node::convert;
-use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
-use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{LiveOrder, Merger, Sensor};
 
-#[derive(Debug, Clone, Copy)]
-enum Ev {
-    Ins(m::InsState),
-    Gps(m::GpsFix),
-    Baro(m::BaroSample),
-    Mag(m::MagSample),
-}
+/// Replay flow control: the room one input needs on the output topic (a GPS fix gives the
+/// output and, rarely, a re-anchoring's).
+const OUTPUTS_PER_INPUT: u64 = 8;
 
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
@@ -32,10 +29,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mag: Option<Sub<m::MagSample>> = sensor_subscriber(&bus, &spec, Sensor::Mag)?;
     let mut out: Pub<m::EkfOutput> = bus.publisher(spec.expected(m::topics::EKF))?;
 
-    let mut merger: Merger<Ev> = Merger::new(4);
-    for (k, s) in [Sensor::Gps, Sensor::Baro, Sensor::Mag].iter().enumerate() {
-        if !spec.sources.contains_key(s) {
-            merger.end(k + 1);
+    let mut runner: Runner<FilterInput> = Runner::new(streams::COUNT).refill_every(REFILL_EVERY);
+    for (k, s) in [(streams::GPS, Sensor::Gps), (streams::BARO, Sensor::Baro), (streams::MAG, Sensor::Mag)] {
+        if !spec.sources.contains_key(&s) {
+            runner.merger_mut().end(k);
         }
     }
     let mut ekf = Ekf::new(&spec.nav, spec.date);
@@ -47,7 +44,14 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| ekf.resume(c));
     }
     let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
-    let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
+    // live: event-time order as in replay, a silent source costing at most the budget; but a
+    // measurement waits for the strapdown's state of its time however long (a stalled
+    // strapdown must not have fixes fused against a state from before them)
+    let order = if fast {
+        Order::Replay
+    } else {
+        Order::Live { order: LiveOrder::OrderedBehind(streams::INS), budget_ns: spec.timing.watermark_budget_ns() }
+    };
     let ack = out.ack_listener();
     let mut inputs = Vec::new();
     inputs.extend(ins.as_ref().map(|s| s.listener()));
@@ -56,93 +60,52 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     inputs.extend(mag.as_ref().map(|s| s.listener()));
     let mut listeners: Vec<_> = ack.as_deref().into_iter().collect();
     listeners.extend(&inputs);
-    let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
-        feed(ins.as_ref(), merger, 0, Ev::Ins)?;
-        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
-        feed(baro.as_ref(), merger, 2, Ev::Baro)?;
-        feed(mag.as_ref(), merger, 3, Ev::Mag)?;
+    let drain = |runner: &mut Runner<FilterInput>| -> Result<(), strapnav_bus::BusError> {
+        feed(ins.as_ref(), runner, streams::INS, |x| FilterInput::Ins(convert::ins_from_msg(x)))?;
+        feed(gps.as_ref(), runner, streams::GPS, |x| FilterInput::Gps(convert::gps_from_msg(x)))?;
+        feed(baro.as_ref(), runner, streams::BARO, |x| FilterInput::Baro(convert::baro_from_msg(x)))?;
+        feed(mag.as_ref(), runner, streams::MAG, |x| FilterInput::Mag(convert::mag_from_msg(x)))?;
         Ok(())
     };
     let mut outlets: [&mut dyn Outlet; 1] = [&mut out];
-    if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
+    if !handshake(&listeners, &mut outlets, || drain(&mut runner))? {
         return Ok(());
     }
 
     let mut progress_sent = i64::MIN;
-    // live: the last event handled (the progress the heartbeats report)
-    let mut done_through = i64::MIN;
     let mut refused = 0u64;
     let mut outputs = 0u64;
+    let mut batch = Vec::new();
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), None, || {
-        drain(&mut merger)?;
-        let mut popped = 0usize;
+        drain(&mut runner)?;
         loop {
-            // the merger holds a bounded share of each stream: refill it as it empties
-            if popped >= REFILL_EVERY {
-                popped = 0;
-                drain(&mut merger)?;
-            }
-            // flow control: one event gives at most a few outputs
-            if fast && !out.has_credit(8) {
-                break;
-            }
-            // live: event-time order as in replay, a silent source costing at most the budget;
-            // but a measurement waits for the strapdown's state of its time however long (a
-            // stalled strapdown must not have fixes fused against a state from before them)
-            let next =
-                if fast { merger.pop() } else { merger.pop_live(LiveOrder::OrderedBehind(0), clock_ns(), budget_ns) };
-            let Some((_, t, ev)) = next else { break };
-            popped += 1;
-            done_through = t;
-            let r = match ev {
-                Ev::Ins(s) => {
-                    ekf.on_ins(&convert::ins_from_msg(&s));
-                    Ok(())
+            match runner.step(&mut ekf, order, clock_ns(), |_| out.has_credit(OUTPUTS_PER_INPUT), &mut batch) {
+                Step::Handled { t_ns, result, .. } => {
+                    if let Err(e) = result {
+                        refused += 1;
+                        warn_refused(&args.name, refused, &e);
+                    }
+                    // everything before t is done; this input's outputs are tagged t
+                    let emitted = !batch.is_empty();
+                    for o in batch.drain(..) {
+                        out.send_quiet(convert::ekf_to_msg(&o, t_ns - 1))?;
+                        outputs += 1;
+                    }
+                    // live: what a restart resumes from, once a second of event time, right
+                    // after an output (the estimate handed over)
+                    if !fast && emitted {
+                        checkpoints.offer(t_ns, || ekf.checkpoint());
+                    }
                 }
-                Ev::Gps(f) => ekf.on_gps(&convert::gps_from_msg(&f)),
-                Ev::Baro(b) => ekf.on_baro(&convert::baro_from_msg(&b)),
-                Ev::Mag(x) => ekf.on_mag(&convert::mag_from_msg(&x)),
-            };
-            if let Err(e) = r {
-                refused += 1;
-                if refused <= 20 {
-                    tracing::warn!("{}: input refused: {e}", args.name);
-                }
-            }
-            // everything before t is done; this event's outputs are tagged t
-            let mut emitted = false;
-            for o in ekf.take_outputs() {
-                out.send_quiet(convert::ekf_to_msg(&o, t - 1))?;
-                outputs += 1;
-                emitted = true;
-            }
-            // live: what a restart resumes from, once a second of event time, right after an
-            // output (the estimate handed over)
-            if !fast && emitted {
-                checkpoints.offer(t, || ekf.checkpoint());
+                Step::Wait(Wait::Refill) => drain(&mut runner)?,
+                Step::Wait(_) => break,
             }
         }
-        // done through the low watermark, or up to the first event still queued there (flow
-        // control stopped the loop: its outputs are still to come); live: whatever arrived
-        let progress = if fast {
-            let low = merger.low_watermark();
-            match merger.peek_time() {
-                Some((t, _)) if t <= low => t - 1,
-                _ => low,
-            }
-        } else {
-            // live: what was handled; the heartbeat that follows every wake-up with work done
-            // is the filter's liveness (the supervisor watches it)
-            done_through
-        };
-        tracing::debug!(
-            "{}: progress {progress}, next {:?}, finished {}",
-            args.name,
-            merger.peek_time(),
-            merger.finished()
-        );
+        // live, the heartbeat that follows every wake-up with work done is the filter's
+        // liveness (the supervisor watches it)
+        let progress = runner.progress(order);
         if progress > progress_sent {
             out.send_quiet(m::EkfOutput {
                 progress_ns: progress,
@@ -151,10 +114,15 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             progress_sent = progress;
         }
         out.notify()?;
-        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+        Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })
     })?;
     out.send(m::EkfOutput { progress_ns: i64::MAX, ..m::EkfOutput::marker(i64::MAX, 0, flags::END) })?;
-    tracing::info!("{}: {outputs} outputs, {refused} inputs refused, stats {:?}", args.name, ekf.stats);
+    tracing::info!(
+        "{}: {outputs} outputs, {refused} inputs refused, duplicates dropped {:?}, stats {:?}",
+        args.name,
+        runner.merger().duplicates(),
+        ekf.stats
+    );
     warn_lost(&args.name, ins.as_ref());
     warn_lost(&args.name, gps.as_ref());
     warn_lost(&args.name, baro.as_ref());

@@ -6,21 +6,13 @@
 use core::time::Duration;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
-use strapnav_nav::pipeline::{is_published, solution_for};
+use strapnav_nav::runner::stages::{Input, StrapdownStage, strapdown_streams as streams};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_nav::strapdown::checkpoint::Checkpoint;
 use strapnav_node::convert;
-use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
+use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost, warn_refused};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{LiveOrder, Merger, Sensor};
-
-#[derive(Debug, Clone, Copy)]
-enum Ev {
-    Imu(m::ImuSample),
-    Gps(m::GpsFix),
-    Baro(m::BaroSample),
-    Mag(m::MagSample),
-}
+use strapnav_node::{LiveOrder, Order, Runner, Sensor, Step, Wait};
 
 /// Live, before the first position: how long an input waits (wall time) for the other
 /// streams to reach its time. Nothing is published then, so waiting costs no latency.
@@ -43,34 +35,34 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut ins_pub: Pub<m::InsState> = bus.publisher(spec.expected(m::topics::INS))?;
     let mut sol_pub: Pub<m::NavSolution> = bus.publisher(spec.expected(m::topics::SOLUTION))?;
 
-    let mut merger: Merger<Ev> = Merger::new(4);
+    // fast: IMU sample t only once the filter is done through t − D (the gate)
+    let mut runner: Runner<Input> =
+        Runner::new(streams::COUNT).refill_every(REFILL_EVERY).gated(streams::IMU, spec.nav.correction_delay_ns());
     for (k, s) in Sensor::ALL.iter().enumerate() {
         if !spec.sources.contains_key(s) {
-            merger.end(k);
+            runner.merger_mut().end(k);
         }
     }
-    let mut strapdown = Strapdown::new(&spec.nav, spec.date);
-    let delay_ns = spec.nav.correction_delay_ns();
-    let decimation = spec.nav.output.decimation;
+    let mut stage = StrapdownStage::new(Strapdown::new(&spec.nav, spec.date), spec.nav.output.decimation);
     let fast = spec.timing.fast;
     // live, a restart goes on navigating from the last checkpoint (no second alignment); a
     // replay is deterministic and is run again instead
     let path = strapnav_node::checkpoint::path(&spec, &args.name);
     if !fast {
-        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| strapdown.resume(c));
+        strapnav_node::checkpoint::resume_from(
+            &path,
+            &args.name,
+            |c: &Checkpoint| c.t_ns,
+            |c| stage.strapdown.resume(c),
+        );
     }
     let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
     let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);
-    let mut ekf_progress = i64::MIN;
-    let mut epoch = 0u64;
     let mut refused = 0u64;
-    let mut heartbeat_sent = i64::MIN;
     // live: the last state's time, and when this process last said anything (an idle
     // strapdown heartbeats, so the supervisor tells a stalled strapdown from a silent IMU)
     let mut last_state_t: Option<i64> = None;
     let mut last_said = std::time::Instant::now();
-    // IMU samples before the first solution (no position yet), and solutions published
-    let (mut unpublished, mut published) = (0u64, 0u64);
 
     let ack_ins = ins_pub.ack_listener();
     let ack_sol = sol_pub.ack_listener();
@@ -83,134 +75,101 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     listeners.extend(ack_ins.as_deref());
     listeners.extend(ack_sol.as_deref());
 
-    let drain = |merger: &mut Merger<Ev>, strapdown: &mut Strapdown, ekf_progress: &mut i64| -> anyhow::Result<()> {
-        feed(imu.as_ref(), merger, 0, Ev::Imu)?;
-        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
-        feed(baro.as_ref(), merger, 2, Ev::Baro)?;
-        feed(mag.as_ref(), merger, 3, Ev::Mag)?;
+    // the sensors into the runner; the filter's outputs straight to the strapdown (applied at
+    // their time + D) and its progress to the gate
+    let drain = |runner: &mut Runner<Input>, strapdown: &mut Strapdown| -> Result<(), strapnav_bus::BusError> {
+        feed(imu.as_ref(), runner, streams::IMU, |x| Input::Imu(convert::imu_from_msg(x)))?;
+        feed(gps.as_ref(), runner, streams::GPS, |x| Input::Gps(convert::gps_from_msg(x)))?;
+        feed(baro.as_ref(), runner, streams::BARO, |x| Input::Baro(convert::baro_from_msg(x)))?;
+        feed(mag.as_ref(), runner, streams::MAG, |x| Input::Mag(convert::mag_from_msg(x)))?;
         ekf.drain(|o| {
             if o.is_end() {
-                *ekf_progress = i64::MAX;
+                runner.feedback(i64::MAX);
             } else {
                 if !o.is_marker() {
                     strapdown.on_ekf(&convert::ekf_from_msg(&o));
                 }
-                *ekf_progress = (*ekf_progress).max(o.progress_ns);
+                runner.feedback(o.progress_ns);
             }
         })?;
         Ok(())
     };
 
     let mut outlets: [&mut dyn Outlet; 2] = [&mut ins_pub, &mut sol_pub];
-    let connected = handshake(&listeners, &mut outlets, || {
-        drain(&mut merger, &mut strapdown, &mut ekf_progress).map_err(|e| strapnav_bus::BusError::Loop(e.to_string()))
-    })?;
+    let connected = handshake(&listeners, &mut outlets, || drain(&mut runner, &mut stage.strapdown))?;
     if !connected {
         return Ok(());
     }
 
-    let mut failure: Option<anyhow::Error> = None;
+    let mut epochs = Vec::new();
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), None, || {
-        if let Err(e) = drain(&mut merger, &mut strapdown, &mut ekf_progress) {
-            failure = Some(e);
-            return Ok(Flow::Stop);
-        }
+        drain(&mut runner, &mut stage.strapdown)?;
         let mut sent = false;
-        let mut popped = 0usize;
         loop {
-            // the merger holds a bounded share of each stream: refill it as it empties
-            if popped >= REFILL_EVERY {
-                popped = 0;
-                if let Err(e) = drain(&mut merger, &mut strapdown, &mut ekf_progress) {
-                    failure = Some(e);
-                    return Ok(Flow::Stop);
-                }
-            }
-            // fast: in event-time order, IMU t only once the filter is done through t − D
-            let next = if fast {
-                match merger.peek_time() {
-                    Some((t, 0)) if ekf_progress < t.saturating_sub(delay_ns) => {
-                        // tell the filter there is no INS state before t: it may then finish
-                        // everything up to t − D (and so say)
-                        if heartbeat_sent < t - 1 && merger.low_watermark() >= t {
-                            ins_pub.send(m::InsState::marker(t - 1, 0, flags::HEARTBEAT))?;
-                            heartbeat_sent = t - 1;
-                        }
-                        None
-                    }
-                    // flow control: an epoch sends one INS state and at most one solution
-                    Some((_, 0)) if !(ins_pub.has_credit(1) && sol_pub.has_credit(1)) => None,
-                    Some(_) => merger.pop(),
-                    None => None,
-                }
-            } else if !strapdown.has_position() {
+            let order = if fast {
+                Order::Replay
+            } else if !stage.strapdown.has_position() {
                 // before a first position nothing can be published: take the inputs in event
                 // time order (a late stream waited for up to STARTUP_BUDGET), so the first IMU
                 // samples meet the first fix whatever order the drivers' processes ran in
-                merger.pop_live(LiveOrder::Ordered, clock_ns(), STARTUP_BUDGET_NS)
+                Order::Live { order: LiveOrder::Ordered, budget_ns: STARTUP_BUDGET_NS }
             } else {
-                merger.pop_forced()
+                Order::Arrival
             };
-            let Some((_, _, ev)) = next else { break };
-            popped += 1;
-            let result = match ev {
-                Ev::Imu(s) => match strapdown.on_imu(&convert::imu_from_msg(&s)) {
-                    Ok(state) => {
-                        epoch += 1;
-                        if epoch == 1000
-                            && let Some(w) = &strapdown.stats.imu_rate_mismatch
-                        {
-                            tracing::warn!("{}: {w}", args.name);
-                        }
-                        // the solution first: it is what consumers wait for
-                        let sol = solution_for(&strapdown, &state);
-                        match (&sol, published) {
-                            (None, 0) => unpublished += 1,
-                            (Some(sol), 0) if unpublished > 0 => tracing::warn!(
-                                "{}: first solution at t = {:.3} s: the {unpublished} IMU samples before it came \
-                                 before any GPS position (nothing to publish without one)",
-                                args.name,
-                                sol.t_ns as f64 / 1e9
-                            ),
-                            _ => {}
-                        }
-                        if is_published(epoch, decimation)
-                            && let Some(sol) = sol
-                        {
-                            published += 1;
-                            sol_pub.send_quiet(convert::solution_to_msg(&sol, state.phase))?;
-                            if let Some(tr) = &mut trace {
-                                tr.sent(sol.t_ns);
-                            }
-                        }
-                        ins_pub.send_quiet(convert::ins_to_msg(&state))?;
-                        last_state_t = Some(state.t_ns);
-                        sent = true;
-                        // live: what a restart resumes from, ten times a second of event time
-                        if !fast {
-                            checkpoints.offer(state.t_ns, || strapdown.checkpoint());
-                        }
-                        if epoch.is_multiple_of(16) {
-                            sol_pub.notify()?;
-                            if let Some(tr) = &mut trace {
-                                tr.notified();
-                            }
-                            ins_pub.notify()?;
-                        }
-                        Ok(())
+            // flow control: an epoch sends one INS state and at most one solution
+            let credit = |k| k != streams::IMU || (ins_pub.has_credit(1) && sol_pub.has_credit(1));
+            match runner.step(&mut stage, order, clock_ns(), credit, &mut epochs) {
+                Step::Handled { result: Err(e), .. } => {
+                    refused += 1;
+                    warn_refused(&args.name, refused, &e);
+                }
+                Step::Handled { .. } => {}
+                // tell the filter there is no INS state before t: it may then finish
+                // everything up to t − D (and so say)
+                Step::Wait(Wait::Gated { announce: Some(t), .. }) => {
+                    ins_pub.send(m::InsState::marker(t, 0, flags::HEARTBEAT))?;
+                    break;
+                }
+                Step::Wait(Wait::Refill) => drain(&mut runner, &mut stage.strapdown)?,
+                Step::Wait(_) => break,
+            }
+            for e in epochs.drain(..) {
+                let epoch = stage.epochs();
+                if epoch == 1000
+                    && let Some(w) = &stage.strapdown.stats.imu_rate_mismatch
+                {
+                    tracing::warn!("{}: {w}", args.name);
+                }
+                if let Some(n) = e.first_after {
+                    tracing::warn!(
+                        "{}: first solution at t = {:.3} s: the {n} IMU samples before it came before any GPS \
+                         position (nothing to publish without one)",
+                        args.name,
+                        e.state.t_ns as f64 / 1e9
+                    );
+                }
+                // the solution first: it is what consumers wait for
+                if let Some(sol) = e.solution {
+                    sol_pub.send_quiet(convert::solution_to_msg(&sol, e.state.phase))?;
+                    if let Some(tr) = &mut trace {
+                        tr.sent(sol.t_ns);
                     }
-                    Err(e) => Err(e),
-                },
-                Ev::Gps(f) => strapdown.on_gps(&convert::gps_from_msg(&f)),
-                Ev::Baro(b) => strapdown.on_baro(&convert::baro_from_msg(&b)),
-                Ev::Mag(x) => strapdown.on_mag(&convert::mag_from_msg(&x)),
-            };
-            if let Err(e) = result {
-                refused += 1;
-                if refused <= 20 {
-                    tracing::warn!("{}: input refused: {e}", args.name);
+                }
+                ins_pub.send_quiet(convert::ins_to_msg(&e.state))?;
+                last_state_t = Some(e.state.t_ns);
+                sent = true;
+                // live: what a restart resumes from, ten times a second of event time
+                if !fast {
+                    checkpoints.offer(e.state.t_ns, || stage.strapdown.checkpoint());
+                }
+                if epoch.is_multiple_of(16) {
+                    sol_pub.notify()?;
+                    if let Some(tr) = &mut trace {
+                        tr.notified();
+                    }
+                    ins_pub.notify()?;
                 }
             }
         }
@@ -230,19 +189,16 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             }
             ins_pub.notify()?;
         }
-        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+        Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })
     })?;
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    let last = strapdown.stats.imu_samples;
+    let last = stage.strapdown.stats.imu_samples;
     ins_pub.send(m::InsState::marker(i64::MAX, 0, flags::END))?;
     sol_pub.send(m::NavSolution::marker(i64::MAX, 0, flags::END))?;
     tracing::info!(
         "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}, {:?}",
         args.name,
-        merger.duplicates(),
-        strapdown.stats
+        runner.merger().duplicates(),
+        stage.strapdown.stats
     );
     // nothing more to read: let go of the inputs, then wait for our subscribers
     warn_lost(&args.name, imu.as_ref());

@@ -7,19 +7,17 @@ use core::time::Duration;
 use std::collections::BTreeMap;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
+use strapnav_nav::ModeChange;
 use strapnav_nav::liveness::{Change, Liveness};
+use strapnav_nav::runner::stages::{SupervisorInput, supervisor_streams as streams};
 use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{LiveOrder, Merger, Sensor};
+use strapnav_node::{LiveOrder, Order, Runner, Sensor, Step, Wait};
 
-#[derive(Debug, Clone, Copy)]
-enum Ev {
-    Ins(m::InsState),
-    Gps(m::GpsFix),
-    Ekf(m::EkfOutput),
-}
+/// Replay flow control: the room one input needs on the mode topic.
+const CHANGES_PER_INPUT: u64 = 4;
 
 fn name_bytes(s: &str) -> [u8; 32] {
     let mut b = [0u8; 32];
@@ -52,13 +50,13 @@ fn status(sup: &Supervisor, t_ns: i64, has_gps: bool) -> m::RunStatus {
     }
 }
 
-/// Log and publish the mode machine's transitions since the last call.
+/// Log and publish mode transitions.
 fn publish_changes(
-    sup: &mut Supervisor,
+    changes: impl IntoIterator<Item = ModeChange>,
     mode_pub: &mut Pub<m::ModeChange>,
     name: &str,
 ) -> Result<(), strapnav_bus::BusError> {
-    for c in sup.take_changes() {
+    for c in changes {
         tracing::info!("{name}: {:?} at {:.2} s: {}", c.mode, c.t_ns as f64 / 1e9, c.reason.describe());
         mode_pub.send(convert::mode_to_msg(&c))?;
     }
@@ -76,13 +74,17 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let mut health_pub: Pub<m::Health> = bus.publisher(0)?;
     let mut status_pub: Pub<m::RunStatus> = bus.publisher(0)?;
 
-    let mut merger: Merger<Ev> = Merger::new(3);
+    let mut runner: Runner<SupervisorInput> = Runner::new(streams::COUNT).refill_every(REFILL_EVERY);
     if gps.is_none() {
-        merger.end(1);
+        runner.merger_mut().end(streams::GPS);
     }
     let mut sup = Supervisor::new(&spec.nav);
     let fast = spec.timing.fast;
-    let budget_ns = (spec.timing.watermark_budget_ms * 1e6) as u64;
+    let order = if fast {
+        Order::Replay
+    } else {
+        Order::Live { order: LiveOrder::Ordered, budget_ns: spec.timing.watermark_budget_ns() }
+    };
     let ack = mode_pub.ack_listener();
     let mut inputs = Vec::new();
     inputs.extend(ins.as_ref().map(|s| s.listener()));
@@ -92,21 +94,21 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     listeners.extend(&inputs);
     // what was heard from the strapdown and the filter (any message: a heartbeat says alive)
     let heard = std::cell::Cell::new((0usize, 0usize));
-    let drain = |merger: &mut Merger<Ev>| -> Result<(), strapnav_bus::BusError> {
-        let n_ins = feed(ins.as_ref(), merger, 0, Ev::Ins)?;
-        feed(gps.as_ref(), merger, 1, Ev::Gps)?;
-        let n_ekf = feed(ekf.as_ref(), merger, 2, Ev::Ekf)?;
+    let drain = |runner: &mut Runner<SupervisorInput>| -> Result<(), strapnav_bus::BusError> {
+        let n_ins = feed(ins.as_ref(), runner, streams::INS, |x| SupervisorInput::Ins(convert::ins_from_msg(x)))?;
+        feed(gps.as_ref(), runner, streams::GPS, |x| SupervisorInput::Gps(convert::gps_from_msg(x)))?;
+        let n_ekf = feed(ekf.as_ref(), runner, streams::EKF, |x| SupervisorInput::Ekf(convert::ekf_from_msg(x)))?;
         let (a, b) = heard.get();
         heard.set((a + n_ins, b + n_ekf));
         Ok(())
     };
     let mut outlets: [&mut dyn Outlet; 1] = [&mut mode_pub];
-    if !handshake(&listeners, &mut outlets, || drain(&mut merger))? {
+    if !handshake(&listeners, &mut outlets, || drain(&mut runner))? {
         return Ok(());
     }
 
     let mut alive: BTreeMap<i32, String> = BTreeMap::new();
-    let mut last_t = i64::MIN;
+    let mut changes = Vec::new();
     let mut last_sweep = std::time::Instant::now();
     let mut last_status: Option<std::time::Instant> = None;
     let has_gps = gps.is_some();
@@ -116,21 +118,22 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     // live, the acknowledgements serve the handshake only: the loop waits on the inputs
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), Some(STATUS_EVERY), || {
-        drain(&mut merger)?;
+        drain(&mut runner)?;
+        let merger = runner.merger();
         if let Some(l) = &mut liveness {
             let now = strapnav_bus::mono_ns();
             let (n_ins, n_ekf) = heard.replace((0, 0));
             // heard, and it has said how far it is (a heartbeat before any progress has not)
-            if n_ins > 0 && merger.watermark(0) > i64::MIN {
-                l.ins(now, merger.watermark(0));
+            if n_ins > 0 && merger.watermark(streams::INS) > i64::MIN {
+                l.ins(now, merger.watermark(streams::INS));
             }
-            if n_ekf > 0 && merger.watermark(2) > i64::MIN {
-                l.filter(now, merger.watermark(2));
+            if n_ekf > 0 && merger.watermark(streams::EKF) > i64::MIN {
+                l.filter(now, merger.watermark(streams::EKF));
             }
-            if merger.ended(0) {
+            if merger.ended(streams::INS) {
                 l.ended(Stage::Strapdown);
             }
-            if merger.ended(2) {
+            if merger.ended(streams::EKF) {
                 l.ended(Stage::Filter);
             }
             for c in l.check(now) {
@@ -149,37 +152,19 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     }
                 }
             }
-            publish_changes(&mut sup, &mut mode_pub, &args.name)?;
+            publish_changes(sup.take_changes(), &mut mode_pub, &args.name)?;
         }
         // a process that subscribes to the mode or health late learns the last one at once
         mode_pub.serve_late_joiners()?;
         health_pub.serve_late_joiners()?;
-        let mut popped = 0usize;
         loop {
-            // the merger holds a bounded share of each stream: refill it as it empties
-            if popped >= REFILL_EVERY {
-                popped = 0;
-                drain(&mut merger)?;
+            match runner.step(&mut sup, order, clock_ns(), |_| mode_pub.has_credit(CHANGES_PER_INPUT), &mut changes) {
+                Step::Handled { .. } => publish_changes(changes.drain(..), &mut mode_pub, &args.name)?,
+                Step::Wait(Wait::Refill) => drain(&mut runner)?,
+                Step::Wait(_) => break,
             }
-            if fast && !mode_pub.has_credit(4) {
-                break;
-            }
-            // live: the strapdown's state leads; a measurement waits for the state of its time
-            let next = if fast { merger.pop() } else { merger.pop_live(LiveOrder::Ordered, clock_ns(), budget_ns) };
-            let Some((_, t, ev)) = next else { break };
-            popped += 1;
-            last_t = t;
-            match ev {
-                Ev::Ins(s) => sup.on_ins(&convert::ins_from_msg(&s)),
-                Ev::Gps(f) => sup.on_gps(&convert::gps_from_msg(&f)),
-                Ev::Ekf(o) => {
-                    if !o.is_marker() {
-                        sup.on_ekf(&convert::ekf_from_msg(&o));
-                    }
-                }
-            }
-            publish_changes(&mut sup, &mut mode_pub, &args.name)?;
         }
+        let last_t = runner.done_through();
         if last_status.is_none_or(|at| at.elapsed() >= STATUS_EVERY) && last_t > i64::MIN {
             last_status = Some(std::time::Instant::now());
             status_pub.send(status(&sup, last_t, has_gps))?;
@@ -226,8 +211,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 alive.entry(n.pid).or_insert(n.name);
             }
         }
-        Ok(if merger.finished() { Flow::Stop } else { Flow::Continue })
+        Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })
     })?;
+    let last_t = runner.done_through();
     if last_t > i64::MIN {
         status_pub.send(status(&sup, last_t, has_gps))?;
     }

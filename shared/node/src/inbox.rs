@@ -1,10 +1,12 @@
-//! A process's inbox: every subscriber's messages go into one [`Merger`] as its own stream,
-//! end-of-stream and heartbeat messages become the merger's end and watermark, and each data
-//! message is stamped with its arrival on the process's monotonic clock (live mode's budget).
+//! A process's inbox: every subscriber's messages go into its [`Runner`]'s merge as their own
+//! stream, end-of-stream and heartbeat messages become the stream's end and watermark, and each
+//! data message is converted to the core's type (conversions at the edge) and stamped with its
+//! arrival on the process's monotonic clock (live mode's budget).
 
-use crate::{Merger, RunSpec, Sensor};
+use crate::{RunSpec, Runner, Sensor};
 use strapnav_bus::{Bus, BusError, Sub};
 use strapnav_msgs::{Message, flags};
+use strapnav_nav::InputError;
 
 /// Monotonic time since this process first asked (ns): the live mode's latency budget clock.
 pub fn clock_ns() -> u64 {
@@ -27,16 +29,17 @@ pub const STREAM_QUEUE_CAP: usize = 4096;
 /// stream held at the cap never runs dry while its publisher waits).
 pub const REFILL_EVERY: usize = STREAM_QUEUE_CAP / 4;
 
-/// Drain one subscriber (if the process has it) into the merger as stream `k`, up to
+/// Drain one subscriber (if the process has it) into the runner as stream `k`, up to
 /// [`STREAM_QUEUE_CAP`] events queued there; returns how many messages it took.
 pub fn feed<M: Message, E>(
     sub: Option<&Sub<M>>,
-    merger: &mut Merger<E>,
+    runner: &mut Runner<E>,
     k: usize,
-    wrap: fn(M) -> E,
+    wrap: fn(&M) -> E,
 ) -> Result<usize, BusError> {
     let Some(s) = sub else { return Ok(0) };
     let now = clock_ns();
+    let merger = runner.merger_mut();
     let room = STREAM_QUEUE_CAP.saturating_sub(merger.queued(k));
     s.drain_up_to(room, |msg| {
         if msg.is_end() {
@@ -44,7 +47,7 @@ pub fn feed<M: Message, E>(
         } else if msg.flags() & flags::HEARTBEAT != 0 {
             merger.heartbeat(k, msg.t_ns());
         } else {
-            merger.push_at(k, msg.t_ns(), wrap(msg), now);
+            merger.push_at(k, msg.t_ns(), wrap(&msg), now);
         }
     })
 }
@@ -53,5 +56,19 @@ pub fn feed<M: Message, E>(
 pub fn warn_lost<M: Message>(node: &str, sub: Option<&Sub<M>>) {
     if let Some(n) = sub.map(Sub::lost).filter(|n| *n > 0) {
         tracing::warn!("{node}: {n} messages on {} never arrived (the queue overflowed)", M::TOPIC);
+    }
+}
+
+/// How many refused inputs a process logs one by one (all are counted, and the count is
+/// logged at the end).
+pub const REFUSALS_LOGGED: u64 = 20;
+
+/// Log an input the stage refused: the first [`REFUSALS_LOGGED`] of the process.
+pub fn warn_refused(node: &str, refused_so_far: u64, e: &InputError) {
+    if refused_so_far <= REFUSALS_LOGGED {
+        tracing::warn!("{node}: input refused: {e}");
+    }
+    if refused_so_far == REFUSALS_LOGGED {
+        tracing::warn!("{node}: further refusals are counted, not logged");
     }
 }

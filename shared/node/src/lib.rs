@@ -1,6 +1,6 @@
 //! The runtime of a strapnav process: the run file every process reads ([`run`]), the wire ↔
 //! core conversions ([`convert`]), the event-time merge with watermarks ([`merge`], the core's), driver
-//! sources ([`source`]), the inbox feeding subscribers into the merge ([`inbox`]), the recorder's
+//! sources ([`source`]), the inbox feeding subscribers into a process's [`Runner`] ([`inbox`]), the recorder's
 //! log ([`log`]) and the opt-in latency trace ([`trace`]).
 
 pub mod checkpoint;
@@ -17,3 +17,4 @@ pub mod trace;
 
 pub use merge::{LiveOrder, Merger};
 pub use run::{RunSpec, Sensor, SourceSpec};
+pub use strapnav_nav::runner::{Order, Runner, Step, Wait};

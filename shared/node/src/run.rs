@@ -141,6 +141,14 @@ pub struct Timing {
 }
 
 impl Timing {
+    /// The live latency budget in ns (a negative or non-finite value: none).
+    pub fn watermark_budget_ns(&self) -> u64 {
+        let ns = self.watermark_budget_ms * 1e6;
+        if ns.is_finite() && ns > 0.0 { ns as u64 } else { 0 }
+    }
+}
+
+impl Timing {
     /// Monotonic time at which event time `t_ns` is due (live).
     pub fn due_mono_ns(&self, t_ns: i64) -> i64 {
         self.epoch_mono_ns + ((t_ns - self.origin_ns) as f64 / self.speed.max(1e-6)) as i64
