@@ -10,7 +10,8 @@ use std::path::Path;
 use strapnav_msgs::topics as t;
 
 /// The topics a person can watch, by the short names `echo` takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::IntoStaticStr, strum::VariantArray)]
+#[strum(serialize_all = "lowercase")]
 pub enum Topic {
     Imu,
     Gps,
@@ -26,19 +27,7 @@ pub enum Topic {
 }
 
 impl Topic {
-    pub const ALL: [Topic; 11] = [
-        Topic::Imu,
-        Topic::Gps,
-        Topic::Baro,
-        Topic::Mag,
-        Topic::Ins,
-        Topic::Ekf,
-        Topic::Solution,
-        Topic::Mode,
-        Topic::Health,
-        Topic::Status,
-        Topic::Start,
-    ];
+    pub const ALL: &'static [Topic] = <Topic as strum::VariantArray>::VARIANTS;
 
     pub fn name(self) -> &'static str {
         match self {
@@ -56,27 +45,17 @@ impl Topic {
         }
     }
 
+    /// The short name `echo` takes (`solution`).
     pub fn short(self) -> &'static str {
-        match self {
-            Topic::Imu => "imu",
-            Topic::Gps => "gps",
-            Topic::Baro => "baro",
-            Topic::Mag => "mag",
-            Topic::Ins => "ins",
-            Topic::Ekf => "ekf",
-            Topic::Solution => "solution",
-            Topic::Mode => "mode",
-            Topic::Health => "health",
-            Topic::Status => "status",
-            Topic::Start => "start",
-        }
+        self.into()
     }
 
     /// `solution`, `nav/solution` or `strapnav/nav/solution`.
     pub fn parse(s: &str) -> Result<Self> {
         let s = s.trim();
         let found = Topic::ALL
-            .into_iter()
+            .iter()
+            .copied()
             .find(|x| x.short() == s || x.name() == s || x.name().strip_prefix("strapnav/") == Some(s));
         match found {
             Some(x) => Ok(x),

@@ -2,8 +2,6 @@
 
 use crate::reader::{BadRowReason, Fields, Record};
 use crate::writer::{push_f64, push_sep_f64, push_sep_opt};
-use std::fmt;
-use std::str::FromStr;
 
 /// Plausibility bounds: values outside are bad rows, not sensor readings.
 mod bounds {
@@ -288,7 +286,21 @@ impl Record for CheckpointRow {
 }
 
 /// Navigation mode of a solution row (formats: `ALIGN`, `NAV`, `OUTAGE`, `FAULT`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
+#[strum(serialize_all = "UPPERCASE")]
 pub enum Mode {
     /// Stationary alignment; position/velocity may hold the alignment values.
     Align,
@@ -301,30 +313,18 @@ pub enum Mode {
 }
 
 impl Mode {
-    pub const ALL: [Mode; 4] = [Mode::Align, Mode::Nav, Mode::Outage, Mode::Fault];
+    /// Every mode, in the order of the formats' list.
+    pub const ALL: &'static [Mode] = <Mode as strum::VariantArray>::VARIANTS;
     pub fn as_str(self) -> &'static str {
-        match self {
-            Mode::Align => "ALIGN",
-            Mode::Nav => "NAV",
-            Mode::Outage => "OUTAGE",
-            Mode::Fault => "FAULT",
-        }
+        self.into()
     }
-}
 
-impl fmt::Display for Mode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Mode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Mode::ALL
-            .into_iter()
-            .find(|m| m.as_str() == s)
-            .ok_or_else(|| format!("{s:?} is not one of ALIGN, NAV, OUTAGE, FAULT"))
+    /// The mode named `s` (`ALIGN`, …), or a message listing the names.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        s.parse().map_err(|_| {
+            let names: Vec<&str> = Mode::ALL.iter().map(|m| m.as_str()).collect();
+            format!("{s:?} is not one of {}", names.join(", "))
+        })
     }
 }
 
@@ -378,7 +378,7 @@ impl Record for SolutionRow {
     ];
     const OPTIONAL_COLUMNS: &'static [&'static str] = &["std_roll", "std_pitch", "std_yaw"];
     fn parse(f: &Fields<'_>) -> Result<Self, BadRowReason> {
-        let mode = f.get(10).parse().map_err(|message| BadRowReason::Invalid { column: "mode", message })?;
+        let mode = Mode::parse(f.get(10)).map_err(|message| BadRowReason::Invalid { column: "mode", message })?;
         let std = |i| f.opt_f64_in(i, 0.0, ACC_MAX);
         Ok(Self {
             t: f.f64(0)?,

@@ -21,8 +21,23 @@ pub enum RunError {
 
 /// A sensor stream of the run. Read from its name as a string, so a configuration error
 /// inside `[sources.imu]` can name the table it is in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::EnumString,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "lowercase", try_from = "String")]
+#[strum(serialize_all = "lowercase")]
 pub enum Sensor {
     Imu,
     Gps,
@@ -31,14 +46,10 @@ pub enum Sensor {
 }
 
 impl Sensor {
-    pub const ALL: [Sensor; 4] = [Sensor::Imu, Sensor::Gps, Sensor::Baro, Sensor::Mag];
+    /// Every sensor, in stream-priority order.
+    pub const ALL: &'static [Sensor] = <Sensor as strum::VariantArray>::VARIANTS;
     pub fn name(self) -> &'static str {
-        match self {
-            Sensor::Imu => "imu",
-            Sensor::Gps => "gps",
-            Sensor::Baro => "baro",
-            Sensor::Mag => "mag",
-        }
+        self.into()
     }
     pub fn topic(self) -> &'static str {
         match self {
@@ -53,17 +64,10 @@ impl Sensor {
 impl TryFrom<String> for Sensor {
     type Error = String;
     fn try_from(s: String) -> Result<Self, String> {
-        s.parse()
-    }
-}
-
-impl std::str::FromStr for Sensor {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Sensor::ALL
-            .into_iter()
-            .find(|x| x.name() == s)
-            .ok_or_else(|| format!("{s:?} is not one of imu, gps, baro, mag"))
+        s.parse().map_err(|_| {
+            let names: Vec<&str> = Sensor::ALL.iter().map(|x| x.name()).collect();
+            format!("{s:?} is not one of {}", names.join(", "))
+        })
     }
 }
 
