@@ -327,12 +327,27 @@ fn a_restarted_filter_resumes_from_its_checkpoint_and_a_restarted_recorder_appen
     assert!(later > 10.0, "the consumer's last solution is at {later} s after the first");
     let recorder = process_named(&run.out, "recorder").expect("the recorder runs"); // ok: test
     signal(recorder, libc::SIGKILL);
+    // later still, the supervisor
+    let last = follow(&run.prefix, 1000);
+    assert!(last > 5.0, "the consumer's last solution is at {last} s after the second");
+    let supervisor = process_named(&run.out, "supervisor").expect("the supervisor runs"); // ok: test
+    signal(supervisor, libc::SIGKILL);
     let (out, prefix, done) = (run.out.clone(), run.prefix.clone(), run.wait());
-    assert!(done.status.success(), "a run whose filter and recorder were restarted failed:\n{}", done.stderr);
-    assert!(done.stderr.contains("restarted ekf"), "no restart said:\n{}", done.stderr);
-    assert!(done.stderr.contains("restarted recorder"), "no restart said:\n{}", done.stderr);
+    assert!(
+        done.status.success(),
+        "a run whose filter, recorder and supervisor were restarted failed:\n{}",
+        done.stderr
+    );
+    for name in ["ekf", "recorder", "supervisor"] {
+        assert!(done.stderr.contains(&format!("restarted {name}")), "no restart of {name} said:\n{}", done.stderr);
+    }
     let log = std::fs::read_to_string(out.join("ekf.log")).unwrap_or_default();
     assert!(log.contains("resuming from the checkpoint"), "the filter started afresh:\n{log}");
+    // the supervisor goes on from the mode it had: no STARTUP, no second ALIGN
+    let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
+    assert!(log.contains("resuming from the checkpoint"), "the supervisor started afresh:\n{log}");
+    let after = log.split("resuming from the checkpoint").nth(1).unwrap_or_default();
+    assert!(!after.contains("Align at") && !after.contains("Startup at"), "the mode machine started again:\n{log}");
     let log = std::fs::read_to_string(out.join("recorder.log")).unwrap_or_default();
     assert!(log.contains("appending to"), "the recorder started a new log:\n{log}");
     // the log holds the run from its start to its end (what came while the recorder was

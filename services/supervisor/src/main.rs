@@ -3,13 +3,16 @@
 //! transition with its reason; and, once a second, iceoryx2's view of which processes of the
 //! run are alive (a dead one is reported on `sys/health` and its resources are cleaned up).
 
+mod deaths;
+
 use core::time::Duration;
-use std::collections::BTreeMap;
+use deaths::{Deaths, Fate};
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ModeChange;
 use strapnav_nav::liveness::{Change, Liveness};
 use strapnav_nav::runner::stages::{SupervisorInput, supervisor_streams as streams};
+use strapnav_nav::supervisor::checkpoint::Checkpoint;
 use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
@@ -29,6 +32,11 @@ fn name_bytes(s: &str) -> [u8; 32] {
 
 /// The run's status goes out this often (wall time): progress displays, dashboards.
 const STATUS_EVERY: Duration = Duration::from_millis(250);
+/// iceoryx2's list of the run's processes is looked at this often (wall time).
+const SWEEP_EVERY: Duration = Duration::from_secs(1);
+/// Live: the mode machine's checkpoint is written this often (ns of event time), and after
+/// every change it publishes.
+const CHECKPOINT_EVERY_NS: i64 = 500_000_000;
 
 fn status(sup: &Supervisor, t_ns: i64, has_gps: bool) -> m::RunStatus {
     let gps = if !has_gps {
@@ -80,6 +88,13 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut sup = Supervisor::new(&spec.nav);
     let fast = spec.timing.fast;
+    // live, a restart goes on from the mode it published (not STARTUP, not a second ALIGN); a
+    // replay is deterministic and is run again instead
+    let path = strapnav_node::checkpoint::path(&spec, &args.name);
+    if !fast {
+        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| sup.resume(c));
+    }
+    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
     let order = if fast {
         Order::Replay
     } else {
@@ -107,7 +122,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         return Ok(());
     }
 
-    let mut alive: BTreeMap<i32, String> = BTreeMap::new();
+    let mut deaths = Deaths::default();
     let mut changes = Vec::new();
     let mut last_sweep = std::time::Instant::now();
     let mut last_status: Option<std::time::Instant> = None;
@@ -152,14 +167,29 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     }
                 }
             }
-            publish_changes(sup.take_changes(), &mut mode_pub, &args.name)?;
+            let stalls: Vec<ModeChange> = sup.take_changes().collect();
+            if !stalls.is_empty() {
+                publish_changes(stalls, &mut mode_pub, &args.name)?;
+                let t = runner.done_through();
+                checkpoints.write_now(t, || Some(sup.checkpoint(t)));
+            }
         }
         // a process that subscribes to the mode or health late learns the last one at once
         mode_pub.serve_late_joiners()?;
         health_pub.serve_late_joiners()?;
         loop {
             match runner.step(&mut sup, order, clock_ns(), |_| mode_pub.has_credit(CHANGES_PER_INPUT), &mut changes) {
-                Step::Handled { .. } => publish_changes(changes.drain(..), &mut mode_pub, &args.name)?,
+                Step::Handled { t_ns, .. } => {
+                    let changed = !changes.is_empty();
+                    publish_changes(changes.drain(..), &mut mode_pub, &args.name)?;
+                    // live: what a restart resumes from, after every change and twice a second
+                    // of event time
+                    if !fast && changed {
+                        checkpoints.write_now(t_ns, || Some(sup.checkpoint(t_ns)));
+                    } else if !fast {
+                        checkpoints.offer(t_ns, || Some(sup.checkpoint(t_ns)));
+                    }
+                }
                 Step::Wait(Wait::Refill) => drain(&mut runner)?,
                 Step::Wait(_) => break,
             }
@@ -169,46 +199,34 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             last_status = Some(std::time::Instant::now());
             status_pub.send(status(&sup, last_t, has_gps))?;
         }
-        if last_sweep.elapsed() >= Duration::from_secs(1) {
+        if last_sweep.elapsed() >= SWEEP_EVERY {
             last_sweep = std::time::Instant::now();
-            // a process died when iceoryx2 sees it dead, or when it vanished and its name came
-            // back under another pid (the restarted process's start-up cleaned up after it); one
-            // that vanished otherwise exited cleanly
-            let nodes = bus.sweep_dead_nodes();
-            let vanished: Vec<(i32, String)> = alive
-                .iter()
-                .filter(|(pid, _)| !nodes.iter().any(|n| n.alive && n.pid == **pid))
-                .map(|(pid, name)| (*pid, name.clone()))
-                .collect();
-            for (pid, name) in vanished {
-                alive.remove(&pid);
-                let dead = nodes.iter().any(|n| !n.alive && n.pid == pid);
-                let successor = nodes.iter().find(|n| n.alive && n.name == name && n.pid != pid);
-                if !dead && successor.is_none() {
-                    let name = if name.is_empty() { "without a node name" } else { name.as_str() };
-                    tracing::info!("{}: process {name} (pid {pid}) exited", args.name);
-                    continue;
-                }
-                match successor {
-                    Some(n) => tracing::warn!(
-                        "{}: process {name} (pid {pid}) died; restarted as pid {}; its resources were cleaned up",
-                        args.name,
-                        n.pid
-                    ),
-                    None => {
-                        tracing::warn!("{}: process {name} (pid {pid}) died; its resources were cleaned up", args.name)
+            for fate in deaths.look(bus.sweep_dead_nodes()) {
+                let (name, pid) = match &fate {
+                    Fate::Exited { name, pid } => {
+                        let name = if name.is_empty() { "without a node name" } else { name.as_str() };
+                        tracing::info!("{}: process {name} (pid {pid}) exited", args.name);
+                        continue;
                     }
-                }
+                    Fate::Died { name, pid, restarted_as: Some(new) } => {
+                        tracing::warn!(
+                            "{}: process {name} (pid {pid}) died; restarted as pid {new}; its resources were cleaned up",
+                            args.name
+                        );
+                        (name, *pid)
+                    }
+                    Fate::Died { name, pid, restarted_as: None } => {
+                        tracing::warn!("{}: process {name} (pid {pid}) died; its resources were cleaned up", args.name);
+                        (name, *pid)
+                    }
+                };
                 health_pub.send(m::Health {
                     t_ns: last_t,
                     event: 1,
                     pid: pid as u32,
-                    node: name_bytes(&name),
+                    node: name_bytes(name),
                     ..Default::default()
                 })?;
-            }
-            for n in nodes.into_iter().filter(|n| n.alive) {
-                alive.entry(n.pid).or_insert(n.name);
             }
         }
         Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })

@@ -30,10 +30,13 @@ pub struct Bus {
     pub(crate) acker: Rc<Acker>,
 }
 
+/// The acknowledgement topic's publisher and its event notifier, once opened.
+pub(crate) type AckPort = (Publisher<ipc::Service, Ack, ()>, Notifier<ipc::Service>);
+
 /// Sends this process's acknowledgements (one publisher for all its subscriptions).
 pub(crate) struct Acker {
     pub(crate) node: u64,
-    pub(crate) publisher: RefCell<Option<(Publisher<ipc::Service, Ack, ()>, Notifier<ipc::Service>)>>,
+    pub(crate) publisher: RefCell<Option<AckPort>>,
     pub(crate) seq: Cell<u64>,
 }
 

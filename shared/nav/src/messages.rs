@@ -118,7 +118,7 @@ pub struct EkfOutput {
 }
 
 /// Navigation mode (the solution's `mode` column).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
     Startup,
     Align,

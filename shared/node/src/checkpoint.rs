@@ -76,6 +76,11 @@ impl Writer {
         if t_ns.saturating_sub(self.last_ns) < self.every_ns {
             return;
         }
+        self.write_now(t_ns, value);
+    }
+
+    /// Write what `value` gives now (a change a restart must not miss), at event time `t_ns`.
+    pub fn write_now<T: Serialize>(&mut self, t_ns: i64, value: impl FnOnce() -> Option<T>) {
         let Some(v) = value() else { return };
         self.last_ns = t_ns;
         if let Err(e) = write(&self.path, &v) {

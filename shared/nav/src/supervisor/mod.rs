@@ -3,6 +3,8 @@
 //! timeout) and the filter (rejections, divergence), all in event time: a GPS timeout is
 //! stamped at the last fix's time plus the timeout, whenever it is noticed.
 
+pub mod checkpoint;
+
 use crate::config::NavConfig;
 use crate::messages::{EkfOutput, InsPhase, InsState, Mode, ModeChange, Reason};
 use crate::types::GpsFix;
@@ -32,18 +34,21 @@ pub struct Supervisor {
     awaiting_fusion: bool,
     /// event time of the last filter output that fused a fix
     last_fused_ns: Option<i64>,
+    /// resumed from a checkpoint and no input since: the deadlines start again at the next
+    /// input (the time it was away is not judged: it saw nothing of it)
+    rebase_deadlines: bool,
 }
 
 /// A stage of the navigation whose liveness the supervisor watches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Stage {
     Strapdown,
     Filter,
 }
 
 /// Why the mode is FAULT.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fault {
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Fault {
     /// No IMU sample for `imu_stale_s` of event time: cleared by the next state.
     ImuStale,
     /// A stage stopped making progress (live): cleared when it catches up.
@@ -84,6 +89,7 @@ impl Supervisor {
             seen_gps: false,
             awaiting_fusion: false,
             last_fused_ns: None,
+            rebase_deadlines: false,
         }
     }
 
@@ -127,6 +133,14 @@ impl Supervisor {
     /// so an event at exactly that time sees it (and the row of that time carries it, in the
     /// in-process and the distributed pipeline alike).
     pub fn advance(&mut self, t_ns: i64) {
+        if std::mem::take(&mut self.rebase_deadlines) {
+            if let Some(l) = &mut self.last_ins_ns {
+                *l = (*l).max(t_ns);
+            }
+            if let Some(f) = &mut self.last_good_fix_ns {
+                *f = (*f).max(t_ns);
+            }
+        }
         if self.mode == Mode::Nav
             && let Some(f) = self.last_good_fix_ns
             && !self.cfg.gps_present(Some(f), t_ns)
