@@ -3,10 +3,13 @@
 //! filter is done through t − D, so it computes exactly what `strapnav solve` does; live, it
 //! takes every input on arrival.
 
+mod outputs;
+
 use core::time::Duration;
-use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
-use strapnav_msgs::{self as m, Message, flags};
-use strapnav_nav::runner::stages::{Input, StrapdownStage, strapdown_streams as streams};
+use outputs::Outputs;
+use strapnav_bus::{Bus, Flow, Sub, event_loop};
+use strapnav_msgs::{self as m, Message};
+use strapnav_nav::runner::stages::{Epoch, Input, StrapdownStage, strapdown_streams as streams};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_nav::strapdown::checkpoint::Checkpoint;
 use strapnav_node::convert;
@@ -21,8 +24,22 @@ const STARTUP_BUDGET_NS: u64 = 2_000_000_000;
 /// the time since (as any IMU gap, up to 2 s).
 const CHECKPOINT_EVERY_NS: i64 = 100_000_000;
 
-/// Live: an idle strapdown (no IMU sample) says it is alive this often (wall time).
-const IDLE_HEARTBEAT: Duration = Duration::from_millis(100);
+/// What the first epochs have to say: an IMU rate unlike the configured one (after 1 000
+/// samples), and the first solution's time when IMU samples came before any position.
+fn warn_epoch(name: &str, stage: &StrapdownStage, e: &Epoch) {
+    if stage.epochs() == 1000
+        && let Some(w) = &stage.strapdown.stats.imu_rate_mismatch
+    {
+        tracing::warn!("{name}: {w}");
+    }
+    if let Some(n) = e.first_after {
+        tracing::warn!(
+            "{name}: first solution at t = {:.3} s: the {n} IMU samples before it came before any GPS position \
+             (nothing to publish without one)",
+            e.state.t_ns as f64 / 1e9
+        );
+    }
+}
 
 pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let spec = args.spec()?;
@@ -32,8 +49,11 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let baro: Option<Sub<m::BaroSample>> = sensor_subscriber(&bus, &spec, Sensor::Baro)?;
     let mag: Option<Sub<m::MagSample>> = sensor_subscriber(&bus, &spec, Sensor::Mag)?;
     let ekf: Sub<m::EkfOutput> = bus.subscriber()?;
-    let mut ins_pub: Pub<m::InsState> = bus.publisher(spec.expected(m::topics::INS))?;
-    let mut sol_pub: Pub<m::NavSolution> = bus.publisher(spec.expected(m::topics::SOLUTION))?;
+    let mut out = Outputs::new(
+        bus.publisher(spec.expected(m::topics::INS))?,
+        bus.publisher(spec.expected(m::topics::SOLUTION))?,
+        strapnav_node::trace::Trace::new(&spec, &args.name),
+    );
 
     // fast: IMU sample t only once the filter is done through t − D (the gate)
     let mut runner: Runner<Input> =
@@ -57,15 +77,10 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         );
     }
     let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
-    let mut trace = strapnav_node::trace::Trace::new(&spec, &args.name);
     let mut refused = 0u64;
-    // live: the last state's time, and when this process last said anything (an idle
-    // strapdown heartbeats, so the supervisor tells a stalled strapdown from a silent IMU)
-    let mut last_state_t: Option<i64> = None;
-    let mut last_said = std::time::Instant::now();
 
-    let ack_ins = ins_pub.ack_listener();
-    let ack_sol = sol_pub.ack_listener();
+    let ack_ins = out.ins.ack_listener();
+    let ack_sol = out.sol.ack_listener();
     let mut inputs = vec![ekf.listener()];
     inputs.extend(imu.as_ref().map(|s| s.listener()));
     inputs.extend(gps.as_ref().map(|s| s.listener()));
@@ -95,7 +110,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         Ok(())
     };
 
-    let mut outlets: [&mut dyn Outlet; 2] = [&mut ins_pub, &mut sol_pub];
+    let mut outlets: [&mut dyn Outlet; 2] = [&mut out.ins, &mut out.sol];
     let connected = handshake(&listeners, &mut outlets, || drain(&mut runner, &mut stage.strapdown))?;
     if !connected {
         return Ok(());
@@ -106,7 +121,6 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), None, || {
         drain(&mut runner, &mut stage.strapdown)?;
-        let mut sent = false;
         loop {
             let order = if fast {
                 Order::Replay
@@ -118,8 +132,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             } else {
                 Order::Arrival
             };
-            // flow control: an epoch sends one INS state and at most one solution
-            let credit = |k| k != streams::IMU || (ins_pub.has_credit(1) && sol_pub.has_credit(1));
+            let credit = |k| k != streams::IMU || out.have_room();
             match runner.step(&mut stage, order, clock_ns(), credit, &mut epochs) {
                 Step::Handled { result: Err(e), .. } => {
                     refused += 1;
@@ -129,71 +142,26 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 // tell the filter there is no INS state before t: it may then finish
                 // everything up to t − D (and so say)
                 Step::Wait(Wait::Gated { announce: Some(t), .. }) => {
-                    ins_pub.send(m::InsState::marker(t, 0, flags::HEARTBEAT))?;
+                    out.no_state_through(t)?;
                     break;
                 }
                 Step::Wait(Wait::Refill) => drain(&mut runner, &mut stage.strapdown)?,
                 Step::Wait(_) => break,
             }
             for e in epochs.drain(..) {
-                let epoch = stage.epochs();
-                if epoch == 1000
-                    && let Some(w) = &stage.strapdown.stats.imu_rate_mismatch
-                {
-                    tracing::warn!("{}: {w}", args.name);
-                }
-                if let Some(n) = e.first_after {
-                    tracing::warn!(
-                        "{}: first solution at t = {:.3} s: the {n} IMU samples before it came before any GPS \
-                         position (nothing to publish without one)",
-                        args.name,
-                        e.state.t_ns as f64 / 1e9
-                    );
-                }
-                // the solution first: it is what consumers wait for
-                if let Some(sol) = e.solution {
-                    sol_pub.send_quiet(convert::solution_to_msg(&sol, e.state.phase))?;
-                    if let Some(tr) = &mut trace {
-                        tr.sent(sol.t_ns);
-                    }
-                }
-                ins_pub.send_quiet(convert::ins_to_msg(&e.state))?;
-                last_state_t = Some(e.state.t_ns);
-                sent = true;
+                warn_epoch(&args.name, &stage, &e);
+                out.epoch(&e)?;
                 // live: what a restart resumes from, ten times a second of event time
                 if !fast {
                     checkpoints.offer(e.state.t_ns, || stage.strapdown.checkpoint());
                 }
-                if epoch.is_multiple_of(16) {
-                    sol_pub.notify()?;
-                    if let Some(tr) = &mut trace {
-                        tr.notified();
-                    }
-                    ins_pub.notify()?;
-                }
             }
         }
-        if sent {
-            last_said = std::time::Instant::now();
-        } else if !fast
-            && let Some(t) = last_state_t
-            && last_said.elapsed() >= IDLE_HEARTBEAT
-        {
-            ins_pub.send(m::InsState::marker(t, 0, flags::HEARTBEAT))?;
-            last_said = std::time::Instant::now();
-        }
-        if sent {
-            sol_pub.notify()?;
-            if let Some(tr) = &mut trace {
-                tr.notified();
-            }
-            ins_pub.notify()?;
-        }
+        out.end_of_wakeup(!fast)?;
         Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })
     })?;
     let last = stage.strapdown.stats.imu_samples;
-    ins_pub.send(m::InsState::marker(i64::MAX, 0, flags::END))?;
-    sol_pub.send(m::NavSolution::marker(i64::MAX, 0, flags::END))?;
+    out.end()?;
     tracing::info!(
         "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}, {:?}",
         args.name,
@@ -207,7 +175,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     warn_lost(&args.name, mag.as_ref());
     drop(listeners);
     drop((imu, gps, baro, mag, ekf));
-    linger(&[&ins_pub, &sol_pub], Duration::from_secs(30))?;
+    linger(&[&out.ins, &out.sol], Duration::from_secs(30))?;
     Ok(())
 }
 

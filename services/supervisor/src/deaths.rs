@@ -13,6 +13,29 @@ pub enum Fate {
     Died { name: String, pid: i32, restarted_as: Option<i32> },
 }
 
+impl Fate {
+    /// Log it as process `me`; a death is also for `sys/health`: its (name, pid).
+    pub fn report(&self, me: &str) -> Option<(&str, i32)> {
+        match self {
+            Fate::Exited { name, pid } => {
+                let name = if name.is_empty() { "without a node name" } else { name.as_str() };
+                tracing::info!("{me}: process {name} (pid {pid}) exited");
+                None
+            }
+            Fate::Died { name, pid, restarted_as: Some(new) } => {
+                tracing::warn!(
+                    "{me}: process {name} (pid {pid}) died; restarted as pid {new}; its resources were cleaned up"
+                );
+                Some((name, *pid))
+            }
+            Fate::Died { name, pid, restarted_as: None } => {
+                tracing::warn!("{me}: process {name} (pid {pid}) died; its resources were cleaned up");
+                Some((name, *pid))
+            }
+        }
+    }
+}
+
 /// The processes alive at the last look.
 #[derive(Debug, Default)]
 pub struct Deaths {

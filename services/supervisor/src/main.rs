@@ -6,7 +6,7 @@
 mod deaths;
 
 use core::time::Duration;
-use deaths::{Deaths, Fate};
+use deaths::Deaths;
 use strapnav_bus::{Bus, Flow, Pub, Sub, event_loop};
 use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ModeChange;
@@ -17,7 +17,7 @@ use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
-use strapnav_node::{LiveOrder, Order, Runner, Sensor, Step, Wait};
+use strapnav_node::{LiveOrder, Merger, Order, Runner, Sensor, Step, Wait};
 
 /// Replay flow control: the room one input needs on the mode topic.
 const CHANGES_PER_INPUT: u64 = 4;
@@ -55,6 +55,33 @@ fn status(sup: &Supervisor, t_ns: i64, has_gps: bool) -> m::RunStatus {
         gps,
         last_fix_ns: sup.last_good_fix_ns().unwrap_or(i64::MIN),
         ..Default::default()
+    }
+}
+
+/// Live: what was heard from the strapdown and the filter since the last look (any message, a
+/// heartbeat too: `heard`, counts of each) → their stalls and resumptions, into the mode machine.
+fn watch(l: &mut Liveness, merger: &Merger<SupervisorInput>, heard: (usize, usize), sup: &mut Supervisor, name: &str) {
+    let now = strapnav_bus::mono_ns();
+    // heard, and it has said how far it is (a heartbeat before any progress has not)
+    for (n, k, stage) in [(heard.0, streams::INS, Stage::Strapdown), (heard.1, streams::EKF, Stage::Filter)] {
+        if n > 0 && merger.watermark(k) > i64::MIN {
+            l.heard(stage, now, merger.watermark(k));
+        }
+        if merger.ended(k) {
+            l.ended(stage);
+        }
+    }
+    for c in l.check(now) {
+        match c {
+            Change::Stalled(stage, t) => {
+                tracing::warn!("{name}: {stage:?} stalled (silent for over {} s of wall time)", l.bound_s());
+                sup.on_stalled(t, stage)
+            }
+            Change::Resumed(stage, t) => {
+                tracing::warn!("{name}: {stage:?} resumed");
+                sup.on_resumed(t, stage)
+            }
+        }
     }
 }
 
@@ -134,39 +161,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     let waits = if fast { &listeners } else { &inputs };
     event_loop(waits, Duration::from_millis(100), Some(STATUS_EVERY), || {
         drain(&mut runner)?;
-        let merger = runner.merger();
         if let Some(l) = &mut liveness {
-            let now = strapnav_bus::mono_ns();
-            let (n_ins, n_ekf) = heard.replace((0, 0));
-            // heard, and it has said how far it is (a heartbeat before any progress has not)
-            if n_ins > 0 && merger.watermark(streams::INS) > i64::MIN {
-                l.ins(now, merger.watermark(streams::INS));
-            }
-            if n_ekf > 0 && merger.watermark(streams::EKF) > i64::MIN {
-                l.filter(now, merger.watermark(streams::EKF));
-            }
-            if merger.ended(streams::INS) {
-                l.ended(Stage::Strapdown);
-            }
-            if merger.ended(streams::EKF) {
-                l.ended(Stage::Filter);
-            }
-            for c in l.check(now) {
-                match c {
-                    Change::Stalled(stage, t) => {
-                        tracing::warn!(
-                            "{}: {stage:?} stalled (silent for over {} s of wall time)",
-                            args.name,
-                            spec.nav.supervisor.stall_s
-                        );
-                        sup.on_stalled(t, stage)
-                    }
-                    Change::Resumed(stage, t) => {
-                        tracing::warn!("{}: {stage:?} resumed", args.name);
-                        sup.on_resumed(t, stage)
-                    }
-                }
-            }
+            watch(l, runner.merger(), heard.replace((0, 0)), &mut sup, &args.name);
             let stalls: Vec<ModeChange> = sup.take_changes().collect();
             if !stalls.is_empty() {
                 publish_changes(stalls, &mut mode_pub, &args.name)?;
@@ -202,31 +198,16 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         if last_sweep.elapsed() >= SWEEP_EVERY {
             last_sweep = std::time::Instant::now();
             for fate in deaths.look(bus.sweep_dead_nodes()) {
-                let (name, pid) = match &fate {
-                    Fate::Exited { name, pid } => {
-                        let name = if name.is_empty() { "without a node name" } else { name.as_str() };
-                        tracing::info!("{}: process {name} (pid {pid}) exited", args.name);
-                        continue;
-                    }
-                    Fate::Died { name, pid, restarted_as: Some(new) } => {
-                        tracing::warn!(
-                            "{}: process {name} (pid {pid}) died; restarted as pid {new}; its resources were cleaned up",
-                            args.name
-                        );
-                        (name, *pid)
-                    }
-                    Fate::Died { name, pid, restarted_as: None } => {
-                        tracing::warn!("{}: process {name} (pid {pid}) died; its resources were cleaned up", args.name);
-                        (name, *pid)
-                    }
-                };
-                health_pub.send(m::Health {
-                    t_ns: last_t,
-                    event: 1,
-                    pid: pid as u32,
-                    node: name_bytes(name),
-                    ..Default::default()
-                })?;
+                if let Some((name, pid)) = fate.report(&args.name) {
+                    let node = name_bytes(name);
+                    health_pub.send(m::Health {
+                        t_ns: last_t,
+                        event: 1,
+                        pid: pid as u32,
+                        node,
+                        ..Default::default()
+                    })?;
+                }
             }
         }
         Ok(if runner.finished() { Flow::Stop } else { Flow::Continue })

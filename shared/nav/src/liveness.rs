@@ -65,6 +65,19 @@ impl Liveness {
         self.filter = Some(Heard { wall_ns, t_ns });
     }
 
+    /// `stage` reached `t_ns` (its states, or its progress), heard at `wall_ns`.
+    pub fn heard(&mut self, stage: Stage, wall_ns: i64, t_ns: i64) {
+        match stage {
+            Stage::Strapdown => self.ins(wall_ns, t_ns),
+            Stage::Filter => self.filter(wall_ns, t_ns),
+        }
+    }
+
+    /// The silence (wall time, s) that is a stall.
+    pub fn bound_s(&self) -> f64 {
+        self.bound_ns as f64 / 1e9
+    }
+
     /// A stream ended (END): its silence from then on is not a stall.
     pub fn ended(&mut self, stage: Stage) {
         match stage {
