@@ -8,6 +8,7 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_nav::ekf::Ekf;
 use strapnav_nav::ekf::checkpoint::Checkpoint;
 use strapnav_nav::runner::stages::{FilterInput, filter_streams as streams};
+use strapnav_node::checkpoint::Writer;
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost, warn_refused};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -37,13 +38,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut ekf = Ekf::new(&spec.nav, spec.date);
     let fast = spec.timing.fast;
-    // live, a restart goes on from the last checkpoint (the strapdown never stopped); a
-    // replay is deterministic and is run again instead
-    let path = strapnav_node::checkpoint::path(&spec, &args.name);
-    if !fast {
-        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| ekf.resume(c));
-    }
-    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
+    // live, a restart goes on from the last checkpoint (the strapdown never stopped)
+    let mut checkpoints =
+        Writer::open(&spec, &args.name, CHECKPOINT_EVERY_NS, |c: &Checkpoint| c.t_ns, |c| ekf.resume(c));
     // live: event-time order as in replay, a silent source costing at most the budget; but a
     // measurement waits for the strapdown's state of its time however long (a stalled
     // strapdown must not have fixes fused against a state from before them)
@@ -95,7 +92,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     }
                     // live: what a restart resumes from, once a second of event time, right
                     // after an output (the estimate handed over)
-                    if !fast && emitted {
+                    if emitted {
                         checkpoints.offer(t_ns, || ekf.checkpoint());
                     }
                 }

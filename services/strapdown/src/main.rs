@@ -12,6 +12,7 @@ use strapnav_msgs::{self as m, Message};
 use strapnav_nav::runner::stages::{Epoch, Input, StrapdownStage, strapdown_streams as streams};
 use strapnav_nav::strapdown::Strapdown;
 use strapnav_nav::strapdown::checkpoint::Checkpoint;
+use strapnav_node::checkpoint::Writer;
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost, warn_refused};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -65,18 +66,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut stage = StrapdownStage::new(Strapdown::new(&spec.nav, spec.date), spec.nav.output.decimation);
     let fast = spec.timing.fast;
-    // live, a restart goes on navigating from the last checkpoint (no second alignment); a
-    // replay is deterministic and is run again instead
-    let path = strapnav_node::checkpoint::path(&spec, &args.name);
-    if !fast {
-        strapnav_node::checkpoint::resume_from(
-            &path,
-            &args.name,
-            |c: &Checkpoint| c.t_ns,
-            |c| stage.strapdown.resume(c),
-        );
-    }
-    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
+    // live, a restart goes on navigating from the last checkpoint (no second alignment)
+    let mut checkpoints =
+        Writer::open(&spec, &args.name, CHECKPOINT_EVERY_NS, |c: &Checkpoint| c.t_ns, |c| stage.strapdown.resume(c));
     let mut refused = 0u64;
 
     let ack_ins = out.ins.ack_listener();
@@ -152,9 +144,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                 warn_epoch(&args.name, &stage, &e);
                 out.epoch(&e)?;
                 // live: what a restart resumes from, ten times a second of event time
-                if !fast {
-                    checkpoints.offer(e.state.t_ns, || stage.strapdown.checkpoint());
-                }
+                checkpoints.offer(e.state.t_ns, || stage.strapdown.checkpoint());
             }
         }
         out.end_of_wakeup(!fast)?;

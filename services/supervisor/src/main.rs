@@ -14,6 +14,7 @@ use strapnav_nav::liveness::{Change, Liveness};
 use strapnav_nav::runner::stages::{SupervisorInput, supervisor_streams as streams};
 use strapnav_nav::supervisor::checkpoint::Checkpoint;
 use strapnav_nav::supervisor::{GpsState, Stage, Supervisor};
+use strapnav_node::checkpoint::Writer;
 use strapnav_node::convert;
 use strapnav_node::inbox::{REFILL_EVERY, clock_ns, feed, sensor_subscriber, warn_lost};
 use strapnav_node::lifecycle::{Outlet, handshake, linger};
@@ -115,13 +116,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     }
     let mut sup = Supervisor::new(&spec.nav);
     let fast = spec.timing.fast;
-    // live, a restart goes on from the mode it published (not STARTUP, not a second ALIGN); a
-    // replay is deterministic and is run again instead
-    let path = strapnav_node::checkpoint::path(&spec, &args.name);
-    if !fast {
-        strapnav_node::checkpoint::resume_from(&path, &args.name, |c: &Checkpoint| c.t_ns, |c| sup.resume(c));
-    }
-    let mut checkpoints = strapnav_node::checkpoint::Writer::new(path, &args.name, CHECKPOINT_EVERY_NS);
+    // live, a restart goes on from the mode it published (not STARTUP, not a second ALIGN)
+    let mut checkpoints =
+        Writer::open(&spec, &args.name, CHECKPOINT_EVERY_NS, |c: &Checkpoint| c.t_ns, |c| sup.resume(c));
     let order = if fast {
         Order::Replay
     } else {
@@ -180,9 +177,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     publish_changes(changes.drain(..), &mut mode_pub, &args.name)?;
                     // live: what a restart resumes from, after every change and twice a second
                     // of event time
-                    if !fast && changed {
+                    if changed {
                         checkpoints.write_now(t_ns, || Some(sup.checkpoint(t_ns)));
-                    } else if !fast {
+                    } else {
                         checkpoints.offer(t_ns, || Some(sup.checkpoint(t_ns)));
                     }
                 }

@@ -57,23 +57,43 @@ pub fn resume_from<T: DeserializeOwned, E: std::fmt::Display>(
 }
 
 /// Writes a process's checkpoint at most once per `every_ns` of event time; a failure is
-/// said once and counted (it only makes a restart start afresh).
+/// said once and counted (it only makes a restart start afresh). Off in a replay.
 pub struct Writer {
     path: PathBuf,
     name: String,
     every_ns: i64,
     last_ns: i64,
+    /// a live run: checkpoints are written (a replay is deterministic: run it again instead)
+    live: bool,
     pub errors: u64,
 }
 
 impl Writer {
     pub fn new(path: PathBuf, name: &str, every_ns: i64) -> Self {
-        Self { path, name: name.to_string(), every_ns, last_ns: i64::MIN, errors: 0 }
+        Self { path, name: name.to_string(), every_ns, last_ns: i64::MIN, live: true, errors: 0 }
+    }
+
+    /// Process `name`'s checkpoint in `spec`'s run: live, a restart first resumes from the one
+    /// there (with `resume`; `t_ns` tells its time) and the writer writes them; in a replay
+    /// (`--fast`) neither.
+    pub fn open<T: DeserializeOwned, E: std::fmt::Display>(
+        spec: &RunSpec,
+        name: &str,
+        every_ns: i64,
+        t_ns: impl Fn(&T) -> i64,
+        resume: impl FnOnce(&T) -> Result<(), E>,
+    ) -> Self {
+        let live = !spec.timing.fast;
+        let p = path(spec, name);
+        if live {
+            resume_from(&p, name, t_ns, resume);
+        }
+        Self { live, ..Self::new(p, name, every_ns) }
     }
 
     /// At event time `t_ns`: write what `value` gives if the last write is `every_ns` old.
     pub fn offer<T: Serialize>(&mut self, t_ns: i64, value: impl FnOnce() -> Option<T>) {
-        if t_ns.saturating_sub(self.last_ns) < self.every_ns {
+        if !self.live || t_ns.saturating_sub(self.last_ns) < self.every_ns {
             return;
         }
         self.write_now(t_ns, value);
@@ -81,6 +101,9 @@ impl Writer {
 
     /// Write what `value` gives now (a change a restart must not miss), at event time `t_ns`.
     pub fn write_now<T: Serialize>(&mut self, t_ns: i64, value: impl FnOnce() -> Option<T>) {
+        if !self.live {
+            return;
+        }
         let Some(v) = value() else { return };
         self.last_ns = t_ns;
         if let Err(e) = write(&self.path, &v) {
