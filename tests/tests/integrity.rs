@@ -381,6 +381,10 @@ fn a_restarted_strapdown_resumes_from_its_checkpoint_without_aligning_again() {
     assert!(done.stderr.contains("restarted strapdown"), "no restart said:\n{}", done.stderr);
     let log = std::fs::read_to_string(out.join("strapdown.log")).unwrap_or_default();
     assert!(log.contains("resuming from the checkpoint"), "the strapdown started afresh:\n{log}");
+    // its absence is said to be its own, not the IMU's (which went on)
+    let log = std::fs::read_to_string(out.join("supervisor.log")).unwrap_or_default();
+    assert!(!log.contains("IMU back"), "the restart was taken for the IMU's silence:\n{log}");
+    assert!(!log.contains("IMU silent") || log.contains("strapdown stalled"), "not said to be the strapdown's:\n{log}");
     assert_clean(&out, &prefix);
     let rows = solution(&out.join("solution.csv"));
     assert!(rows.iter().filter(|r| r.t > seen).all(|r| r.mode != strapnav_io::Mode::Align), "aligned again");

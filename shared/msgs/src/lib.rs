@@ -22,6 +22,9 @@ pub mod flags {
     pub const HEARTBEAT: u32 = 2;
     /// Connection probe of the start-up handshake: ignore.
     pub const HELLO: u32 = 4;
+    /// On data (`ins/state`): the first state of a strapdown restarted from its checkpoint; the
+    /// time since the previous state was the strapdown's absence, not the IMU's silence.
+    pub const RESUMED: u32 = 8;
 }
 
 /// Topic names, all in one place. A run's prefix (iceoryx2 `global.prefix`) keeps runs apart.

@@ -43,6 +43,9 @@ pub struct InsState {
     pub baro_reference_m: Option<f64>,
     /// Sequence number of the last filter output applied (0: none).
     pub applied_through: u64,
+    /// The first state of a strapdown restarted from its checkpoint: the time since the
+    /// previous state was the strapdown's absence, not the IMU's silence.
+    pub resumed: bool,
 }
 
 impl InsState {
@@ -65,6 +68,7 @@ impl InsState {
             stationary: false,
             baro_reference_m: None,
             applied_through: 0,
+            resumed: false,
         }
     }
 }

@@ -127,6 +127,7 @@ pub fn ins_to_msg(s: &n::InsState) -> m::InsState {
         gyro_scale: s.gyro_scale.into(),
         baro_reference_m: nan(s.baro_reference_m),
         applied_through: s.applied_through,
+        flags: if s.resumed { m::flags::RESUMED } else { 0 },
         ..Default::default()
     }
 }
@@ -149,6 +150,7 @@ pub fn ins_from_msg(s: &m::InsState) -> n::InsState {
         stationary: s.stationary != 0,
         baro_reference_m: opt(s.baro_reference_m),
         applied_through: s.applied_through,
+        resumed: s.flags & m::flags::RESUMED != 0,
     }
 }
 

@@ -40,6 +40,7 @@ fn a_restarted_strapdown_goes_on_from_its_checkpoint_as_if_it_had_not_stopped() 
     let mut a = Strapdown::new(&cfg, date);
     let mut b = Strapdown::new(&cfg, date);
     let (mut last_a, mut last_b) = (None, None);
+    let mut resumed_flags = Vec::new();
     for i in &run.inputs {
         let t = i.t_ns();
         if t <= cut_ns {
@@ -52,8 +53,15 @@ fn a_restarted_strapdown_goes_on_from_its_checkpoint_as_if_it_had_not_stopped() 
             continue;
         }
         last_a = feed(&mut a, i).or(last_a);
-        last_b = feed(&mut b, i).or(last_b);
+        let sb = feed(&mut b, i);
+        if let Some(s) = &sb
+            && resumed_flags.len() < 3
+        {
+            resumed_flags.push(s.resumed);
+        }
+        last_b = sb.or(last_b);
     }
+    assert_eq!(resumed_flags, [true, false, false], "the first state after the restart says so, and only it");
     let (sa, sb) = (last_a.expect("states"), last_b.expect("states")); // ok: test
     assert_eq!(sb.phase, InsPhase::Navigating);
     assert_eq!(sb.align_epoch, sa.align_epoch, "not aligned again");

@@ -137,6 +137,7 @@ impl Strapdown {
         self.ins_height_reference_m = c.ins_height_reference_m;
         self.applied_through = c.applied_through;
         self.seq = c.seq;
+        self.resumed = true;
         self.last_t_ns = Some(c.t_ns);
         self.first_t_ns = Some(c.t_ns);
         self.last_w_b = v3(c.last_w_b);

@@ -105,6 +105,8 @@ pub struct Strapdown {
     applied_through: u64,
     last_output: Option<EkfOutput>,
     seq: u64,
+    /// resumed from a checkpoint, no state published since (the next one says so)
+    resumed: bool,
     pi: Option<PiAiding>,
     gyro_damping: Option<GyroDamping>,
     last_f_b: Vector3<f64>,
@@ -162,6 +164,7 @@ impl Strapdown {
             applied_through: 0,
             last_output: None,
             seq: 0,
+            resumed: false,
             pi: (paper && cfg.mag.enabled).then(|| PiAiding::new(cfg.paper.kp, cfg.paper.ki)),
             gyro_damping: (paper && cfg.paper.gyro_damping).then(|| GyroDamping::new(cfg.paper.kg)),
             last_f_b: Vector3::zeros(),
@@ -423,6 +426,7 @@ impl Strapdown {
             stationary: self.stationary,
             baro_reference_m: self.baro_reference_m,
             applied_through: self.applied_through,
+            resumed: std::mem::take(&mut self.resumed),
         }
     }
 

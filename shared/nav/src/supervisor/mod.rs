@@ -218,6 +218,15 @@ impl Supervisor {
 
     /// An INS state (the strapdown's alignment phase; the IMU's heartbeat).
     pub fn on_ins(&mut self, s: &InsState) {
+        // a restarted strapdown's first state: the states missing since were its absence, so a
+        // silence long enough for IMU_STALE is the strapdown's (the IMU went on)
+        // (declared as such, or an IMU_STALE already declared by another input said to be it)
+        if s.resumed
+            && let Some(last) = self.last_ins_ns
+            && s.t_ns - last >= self.stale_ns
+        {
+            self.on_stalled(last + self.stale_ns, Stage::Strapdown);
+        }
         self.advance(s.t_ns);
         self.last_ins_ns = Some(s.t_ns);
         match self.fault {
@@ -344,6 +353,42 @@ mod tests {
 
     fn ekf_at(t_s: f64) -> EkfOutput {
         EkfOutput { t_ns: (t_s * 1e9) as i64, ..Default::default() }
+    }
+
+    #[test]
+    fn a_restarted_strapdowns_gap_is_its_stall_not_the_imus_silence() {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        s.take_changes().for_each(drop);
+        // 0.8 s without states, then the restarted strapdown's first
+        s.on_gps(&fix(1.5));
+        s.on_ins(&InsState { resumed: true, ..ins(1.8, InsPhase::Navigating) });
+        let changes: Vec<ModeChange> = s.take_changes().collect();
+        let reasons: Vec<Reason> = changes.iter().map(|c| c.reason).collect();
+        // the fix at 1.5 s saw the states overdue first (the IMU's, as far as it knew)
+        assert_eq!(reasons, [Reason::ImuStale, Reason::StrapdownStalled, Reason::StrapdownResumed], "{changes:?}");
+        let stale = crate::config::duration_ns(NavConfig::default().supervisor.imu_stale_s);
+        assert_eq!(changes[1].t_ns, 1_000_000_000 + stale, "from when the states were overdue");
+        assert_eq!((changes[2].mode, changes[2].t_ns), (Mode::Nav, 1_800_000_000));
+        // no other input in the gap: said as the strapdown's at once
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        s.take_changes().for_each(drop);
+        s.on_ins(&InsState { resumed: true, ..ins(1.8, InsPhase::Navigating) });
+        let reasons: Vec<Reason> = s.take_changes().map(|c| c.reason).collect();
+        assert_eq!(reasons, [Reason::StrapdownStalled, Reason::StrapdownResumed]);
+        // the same gap without the flag is the IMU's
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        s.on_gps(&fix(1.5));
+        s.on_ins(&ins(1.8, InsPhase::Navigating));
+        assert!(s.take_changes().any(|c| c.reason == Reason::ImuStale));
     }
 
     #[test]
