@@ -46,6 +46,10 @@ pub enum BadRowReason {
     OutOfRange { column: &'static str, value: f64, min: f64, max: f64 },
     #[error("t = {t} does not increase (previous row t = {previous})")]
     TimeNotIncreasing { t: f64, previous: f64 },
+    #[error(
+        "t = {t} jumps ahead of its neighbours (previous row t = {previous}, next row t = {next}): a time-stamp glitch"
+    )]
+    TimeGlitch { t: f64, previous: f64, next: f64 },
     #[error("column `{column}`: {message}")]
     Invalid { column: &'static str, message: String },
     #[error("line is not valid UTF-8")]
@@ -88,6 +92,11 @@ pub enum CsvError {
     MissingColumn { path: PathBuf, column: &'static str, expected: String },
     #[error("{path}: header names column `{column}` twice")]
     DuplicateColumn { path: PathBuf, column: String },
+    #[error(
+        "{path}: no data rows after the header ({bad} bad row(s) skipped): an empty stream is not a \
+         recording (remove an optional sensor's file instead)"
+    )]
+    NoRows { path: PathBuf, bad: u64 },
 }
 
 /// The fields of one row, indexed like [`Record::COLUMNS`].
@@ -153,7 +162,8 @@ fn check_range(column: &'static str, v: f64, min: f64, max: f64) -> Result<f64, 
 }
 
 /// Streaming reader of one CSV file: yields good rows in file order, skips and reports bad
-/// ones. Items are `Err` only for I/O errors, which end the iteration.
+/// ones. Items are `Err` only for I/O errors, and for a file with no good row at all (an
+/// empty stream is an error, not a 0-row success); either ends the iteration.
 pub struct CsvReader<R: Record> {
     path: PathBuf,
     input: Box<dyn BufRead + Send>,
@@ -161,7 +171,12 @@ pub struct CsvReader<R: Record> {
     /// For each of `R::COLUMNS`, its position in the file's rows (`None`: optional, absent).
     column_pos: Vec<Option<usize>>,
     buf: Vec<u8>,
+    /// time of the last row yielded
     last_t: Option<f64>,
+    /// the row read ahead, not yielded yet, and its line: a row is yielded once the next one
+    /// shows its time was not a glitch (a single row stamped ahead of its neighbours would
+    /// otherwise make every later row "not increasing")
+    held: Option<(R, u64)>,
     summary: BadRowSummary,
     done: bool,
     _row: PhantomData<R>,
@@ -185,6 +200,7 @@ impl<R: Record> CsvReader<R> {
             column_pos: Vec::new(),
             buf: Vec::with_capacity(256),
             last_t: None,
+            held: None,
             done: false,
             _row: PhantomData,
         };
@@ -286,15 +302,47 @@ impl<R: Record> CsvReader<R> {
         Ok(row)
     }
 
+    /// A good row `row` read at `line`, the held one (if any) before it: what to yield now.
+    /// In order: the held row goes, `row` is held. Strictly between the last yielded row and
+    /// the held one: the held row was a glitch (skipped), `row` is held instead. Otherwise (at
+    /// or before the held row's time and not after the last one's, or no row yielded yet to
+    /// tell a glitch by): `row` is the bad one.
+    fn take(&mut self, row: R, line: u64) -> Option<R> {
+        let Some((held, held_line)) = self.held.take() else {
+            self.held = Some((row, line));
+            return None;
+        };
+        let (t, th) = (row.t(), held.t());
+        if t > th {
+            self.held = Some((row, line));
+            return Some(held);
+        }
+        if let Some(previous) = self.last_t
+            && t < th
+            && t > previous
+        {
+            self.report_at(held_line, BadRowReason::TimeGlitch { t: th, previous, next: t });
+            self.held = Some((row, line));
+        } else {
+            self.held = Some((held, held_line));
+            self.report_at(line, BadRowReason::TimeNotIncreasing { t, previous: th });
+        }
+        None
+    }
+
     fn report(&mut self, reason: BadRowReason) {
+        self.report_at(self.line_no, reason);
+    }
+
+    fn report_at(&mut self, line: u64, reason: BadRowReason) {
         self.summary.bad += 1;
         if self.summary.bad <= LOGGED_PER_FILE {
-            tracing::warn!("{}:{}: bad row skipped: {}", self.summary.file, self.line_no, reason);
+            tracing::warn!("{}:{}: bad row skipped: {}", self.summary.file, line, reason);
         } else if self.summary.bad == LOGGED_PER_FILE + 1 {
             tracing::warn!("{}: more bad rows; only their count is reported from here on", self.summary.file);
         }
         if self.summary.first.len() < KEPT_PER_FILE {
-            self.summary.first.push(BadRow { line: self.line_no, reason });
+            self.summary.first.push(BadRow { line, reason });
         }
     }
 }
@@ -313,7 +361,16 @@ impl<R: Record> Iterator for CsvReader<R> {
                     return Some(Err(e));
                 }
                 Ok(false) => {
+                    // the last row: nothing after it to doubt it by
+                    if let Some((row, _)) = self.held.take() {
+                        self.last_t = Some(row.t());
+                        self.summary.rows += 1;
+                        return Some(Ok(row));
+                    }
                     self.done = true;
+                    if self.summary.rows == 0 {
+                        return Some(Err(CsvError::NoRows { path: self.path.clone(), bad: self.summary.bad }));
+                    }
                     if self.summary.bad > 0 {
                         tracing::warn!(
                             "{}: {} bad row(s) skipped, {} read",
@@ -326,9 +383,11 @@ impl<R: Record> Iterator for CsvReader<R> {
                 }
                 Ok(true) => match self.parse_current() {
                     Ok(row) => {
-                        self.last_t = Some(row.t());
-                        self.summary.rows += 1;
-                        return Some(Ok(row));
+                        if let Some(row) = self.take(row, self.line_no) {
+                            self.last_t = Some(row.t());
+                            self.summary.rows += 1;
+                            return Some(Ok(row));
+                        }
                     }
                     Err(reason) => self.report(reason),
                 },

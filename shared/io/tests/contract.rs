@@ -56,6 +56,38 @@ fn bad_rows_are_reported_with_their_line_and_reading_continues() {
 }
 
 #[test]
+fn a_file_with_no_data_rows_is_an_error_naming_it_not_a_zero_row_success() {
+    for text in ["t,gx,gy,gz,ax,ay,az\n", "t,gx,gy,gz,ax,ay,az\n# only a comment\n0.01,x,0,0,0,0,-9.8\n"] {
+        let reader = CsvReader::<ImuRow>::from_reader("imu.csv", Cursor::new(text.as_bytes().to_vec())).unwrap();
+        let e = reader.read_all().expect_err("an empty stream");
+        assert!(matches!(e, CsvError::NoRows { .. }), "{e}");
+        assert!(e.to_string().starts_with("imu.csv: no data rows"), "{e}");
+    }
+}
+
+#[test]
+fn a_single_row_stamped_ahead_is_one_bad_row_not_the_rest_of_the_file() {
+    let mut text = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 1..=1000 {
+        // row 500 (line 501) is stamped 400 s ahead; the file has a genuine 5 s gap after row 800
+        let t = match k {
+            500 => 400.0 + 5.0,
+            k if k > 800 => f64::from(k) * 0.01 + 5.0,
+            k => f64::from(k) * 0.01,
+        };
+        text.push_str(&format!("{t},0,0,0,0,0,-9.8\n"));
+    }
+    let (rows, s) = read_str::<ImuRow>(&text);
+    assert_eq!(rows.len(), 999, "{:?}", s.first);
+    assert_eq!(s.bad, 1);
+    assert_eq!(s.first[0].line, 501);
+    assert!(matches!(s.first[0].reason, BadRowReason::TimeGlitch { t, .. } if t == 405.0), "{:?}", s.first[0]);
+    assert!(s.first[0].reason.to_string().contains("glitch"), "{}", s.first[0].reason);
+    assert!(rows.windows(2).all(|w| w[1].t > w[0].t));
+    assert_eq!(rows.last().map(|r| r.t), Some(15.0), "the gap is kept, the rows after it read");
+}
+
+#[test]
 fn a_stray_quote_or_binary_garbage_spoils_only_its_own_line() {
     let mut bytes = b"t,mx,my,mz\n0.1,1,2,3\n0.2,\"1,2,3\n\xff\xfe\x00,1,2\n0.3,1,2,3\n".to_vec();
     bytes.extend_from_slice(b"0.4,1,2,3\r\n");
