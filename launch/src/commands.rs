@@ -119,6 +119,9 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
     if let Some(w) = &s.strapdown.imu_rate_mismatch {
         eprintln!("strapnav: warning: {w}");
     }
+    if let Some(w) = s.strapdown.repeated_note() {
+        eprintln!("strapnav: warning: {w}");
+    }
     for b in summary.bad_rows.iter().filter(|b| b.bad > 0) {
         say!("{}: {} bad rows skipped", b.file, b.bad);
     }

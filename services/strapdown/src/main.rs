@@ -152,6 +152,9 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     })?;
     let last = stage.strapdown.stats.imu_samples;
     out.end()?;
+    if let Some(w) = stage.strapdown.stats.repeated_note() {
+        tracing::warn!("{}: {w}", args.name);
+    }
     tracing::info!(
         "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}, {:?}",
         args.name,

@@ -340,6 +340,42 @@ fn bad_samples_are_refused_without_corrupting_state() {
 }
 
 #[test]
+fn stale_repeated_imu_samples_are_counted_and_said_and_cost_little() {
+    let s = drive_until(420.0);
+    let run = simulate(&s, 67);
+    let cfg = NavConfig::default();
+    let (clean, clean_stats) = solve(&run, &cfg);
+    assert_eq!(clean_stats.strapdown.repeated, 0, "simulated noise never repeats six channels");
+    assert!(clean_stats.strapdown.repeated_note().is_none());
+    // every 50th IMU sample a stale read: the previous sample's values at its own time (2 %)
+    let mut stale = run.inputs.clone();
+    let (mut previous, mut k, mut injected) = (None, 0u64, 0u64);
+    for i in &mut stale {
+        if let Input::Imu(x) = i {
+            k += 1;
+            if k.is_multiple_of(50)
+                && let Some(p) = previous
+            {
+                *x = ImuSample { t_ns: x.t_ns, ..p };
+                injected += 1;
+            }
+            previous = Some(*x);
+        }
+    }
+    let (out, stats) = solve_inputs(&stale, &cfg, s.scenario.date);
+    assert_eq!(stats.strapdown.repeated, injected);
+    let note = stats.strapdown.repeated_note().expect("said");
+    assert!(note.contains("stale"), "{note}");
+    assert_eq!(out.len(), clean.len(), "held, not dropped");
+    let worst = out
+        .iter()
+        .zip(&clean)
+        .map(|(a, b)| strapnav_earth::geodesy::ned_difference(&b.pos, &a.pos).xy().norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.5, "2 % stale samples moved the solution {worst:.2} m");
+}
+
+#[test]
 fn the_same_inputs_give_the_same_solution_bit_for_bit() {
     let run = simulate(&drive_until(420.0), 71);
     let cfg = NavConfig::default();

@@ -39,6 +39,31 @@ pub struct StrapdownStats {
     pub imu_rate_mismatch: Option<String>,
     /// restarts resumed from a checkpoint
     pub resumes: u64,
+    /// Samples whose angular rate and specific force repeat the previous sample's bit for bit
+    /// (stale reads of the sensor: real MEMS noise never repeats six channels exactly); they
+    /// are integrated as the held values they are, and counted.
+    pub repeated: u64,
+}
+
+/// Above this share of repeated IMU samples the run says so (a sensor read faster than it
+/// updates, a logging bug).
+pub const REPEATED_SHARE_NOTED: f64 = 0.005;
+
+impl StrapdownStats {
+    /// A line on repeated (stale) IMU samples, when they are more than
+    /// [`REPEATED_SHARE_NOTED`] of the samples.
+    pub fn repeated_note(&self) -> Option<String> {
+        let share = self.repeated as f64 / self.imu_samples.max(1) as f64;
+        (self.repeated >= 10 && share > REPEATED_SHARE_NOTED).then(|| {
+            format!(
+                "{} of {} IMU samples ({:.1} %) repeat the previous sample exactly: stale sensor reads, held rather \
+                 than new measurements (check the IMU's output rate against the logging rate)",
+                self.repeated,
+                self.imu_samples,
+                100.0 * share
+            )
+        })
+    }
 }
 
 /// Samples over which the IMU rate is checked against `imu.rate_hz`.
@@ -111,6 +136,8 @@ pub struct Strapdown {
     gyro_damping: Option<GyroDamping>,
     last_f_b: Vector3<f64>,
     last_w_b: Vector3<f64>,
+    /// the last accepted sample as measured (angular rate, specific force): repeats are stale
+    last_raw: Option<(Vector3<f64>, Vector3<f64>)>,
     last_dt: f64,
     pub stats: StrapdownStats,
 }
@@ -169,6 +196,7 @@ impl Strapdown {
             gyro_damping: (paper && cfg.paper.gyro_damping).then(|| GyroDamping::new(cfg.paper.kg)),
             last_f_b: Vector3::zeros(),
             last_w_b: Vector3::zeros(),
+            last_raw: None,
             last_dt: 0.0,
             stats: StrapdownStats::default(),
         }
@@ -278,6 +306,10 @@ impl Strapdown {
         self.last_t_ns = Some(s.t_ns);
         let first = *self.first_t_ns.get_or_insert(s.t_ns);
         self.stats.imu_samples += 1;
+        let raw = (s.gyro_rad_s, s.accel_m_s2);
+        if self.last_raw.replace(raw) == Some(raw) {
+            self.stats.repeated += 1;
+        }
         if self.stats.imu_samples == RATE_CHECK_SAMPLES + 1 && self.stats.gaps == 0 {
             let rate = RATE_CHECK_SAMPLES as f64 / crate::time::dt_s(first, s.t_ns).max(1e-9);
             let configured = 1.0 / self.nominal_dt;
