@@ -1,5 +1,6 @@
 //! `strapnav`: the one command of the project (see the README).
 
+mod allan;
 mod build;
 mod claim;
 mod commands;
@@ -116,6 +117,21 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Estimate the IMU's noise from a stationary recording (Allan deviation per axis): prints
+    /// it, plots it (OUT/allan.svg) and writes the configuration that sets it (OUT/allan.toml).
+    Allan {
+        /// Dataset directory (its imu.csv; the vehicle still throughout the chosen span).
+        dataset: PathBuf,
+        /// Start of the stationary span (s of the dataset's time; default: the first row).
+        #[arg(long)]
+        from: Option<f64>,
+        /// End of the stationary span (s; default: the last row).
+        #[arg(long)]
+        to: Option<f64>,
+        /// Output directory for allan.toml and allan.svg (created).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -158,6 +174,7 @@ fn main() -> ExitCode {
         Command::Eval { dataset, solution, json, plots } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
         }
+        Command::Allan { dataset, from, to, out } => allan::allan(&dataset, from, to, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -169,3 +169,41 @@ fn the_declared_rust_version_is_what_the_dependencies_need() {
     assert!(ours >= needed.0, "rust-version {ours:?} is older than {} needs ({:?})", needed.1, needed.0);
     assert!(ours >= vec![1, 88, 0], "let-chains need 1.88");
 }
+
+#[test]
+fn allan_reads_the_simulated_imus_white_noise_off_its_parked_minutes() {
+    let dir = temp("allan");
+    let scenario = dir.join("parked.toml");
+    // ten minutes parked: the paper's sensors, as the simulator models them
+    std::fs::write(
+        &scenario,
+        "checkpoint = []\n[scenario]\nname = \"parked\"\n[vehicle]\nalignment_s = 600.0\nend_s = 600.0\nsegment = []\n[gps]\noutages = []\n",
+    )
+    .unwrap();
+    let ds = dir.join("ds");
+    let o = strapnav(&["sim", "--scenario", scenario.to_str().unwrap(), "--out", ds.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("allan");
+    let o = strapnav(&["allan", ds.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("gx") && text.contains("°/√h"), "{text}");
+    assert!(out.join("allan.svg").exists());
+    // the snippet is a valid [nav.imu] table, and its white noise is the simulated one
+    let snippet: toml::Table = std::fs::read_to_string(out.join("allan.toml")).unwrap().parse().unwrap();
+    let imu = &snippet["nav"]["imu"];
+    let cfg = strapnav_nav::NavConfig::default().imu;
+    for (key, truth) in
+        [("gyro_white_deg_sqrt_s", cfg.gyro_white_deg_sqrt_s), ("accel_white_m_s_sqrt_s", cfg.accel_white_m_s_sqrt_s)]
+    {
+        for k in 0..3 {
+            let v = imu[key][k].as_float().unwrap();
+            assert!((v / truth[k] - 1.0).abs() < 0.1, "{key}[{k}] = {v} against the simulated {}", truth[k]);
+        }
+    }
+    // too short a span is refused by name
+    let o = strapnav(&["allan", ds.to_str().unwrap(), "--to", "5", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("too few for an Allan deviation"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,6 +12,7 @@
 //!   GPS track, whose own error is common to both); the absolute error is reported too;
 //! * **consistency**: the share of rows whose error lies inside the solution's own ±2σ.
 
+pub mod allan;
 mod metrics;
 pub mod plots;
 mod reference;

@@ -12,6 +12,7 @@
 //! Only the navigation period is drawn; lines break at data gaps; outage windows are shaded
 //! bands named in every legend; legends sit above the panels, outside the data.
 
+pub mod allan;
 mod attitude;
 mod data;
 mod draw;
