@@ -376,6 +376,47 @@ fn stale_repeated_imu_samples_are_counted_and_said_and_cost_little() {
 }
 
 #[test]
+fn a_receivers_velocity_latency_configured_is_taken_out() {
+    // the paper's drive with every fix's velocity 0.13 s late (as a recorded u-blox's was)
+    let s = Scenario::paper();
+    let run = simulate(&s, 23);
+    let lag_s = 0.13;
+    let late: Vec<Input> = run
+        .inputs
+        .iter()
+        .map(|i| match i {
+            Input::Gps(f) if f.vel_ned_m_s.is_some() => {
+                let t = f.t_ns as f64 / 1e9;
+                let (now, before) = (truth_at(&run, f.t_ns), truth_at(&run, ((t - lag_s) * 1e9) as i64));
+                let v = f.vel_ned_m_s.map(|v| {
+                    nalgebra::Vector3::from(std::array::from_fn(|k| v[k] + before.vel_ned_m_s[k] - now.vel_ned_m_s[k]))
+                });
+                Input::Gps(strapnav_nav::GpsFix { vel_ned_m_s: v, ..*f })
+            }
+            other => *other,
+        })
+        .collect();
+    let vel_rms = |cfg: &NavConfig| {
+        let (out, _) = solve_inputs(&late, cfg, s.scenario.date);
+        let e: Vec<f64> = out
+            .iter()
+            .filter(|r| r.mode == Mode::Nav)
+            .map(|r| {
+                let (_, v, _) = errors(&run, r);
+                v[0].hypot(v[1])
+            })
+            .collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let mut cfg = NavConfig::default();
+    let ignored = vel_rms(&cfg);
+    cfg.gps.velocity_latency_s = lag_s;
+    let taken_out = vel_rms(&cfg);
+    println!("horizontal velocity RMS with GPS: latency ignored {ignored:.4} m/s, configured {taken_out:.4} m/s");
+    assert!(taken_out < 0.9 * ignored, "{taken_out:.4} vs {ignored:.4} m/s");
+}
+
+#[test]
 fn the_same_inputs_give_the_same_solution_bit_for_bit() {
     let run = simulate(&drive_until(420.0), 71);
     let cfg = NavConfig::default();

@@ -58,6 +58,10 @@ pub struct GpsConfig {
     pub reset_after_rejections: u32,
     /// Use GPS velocity.
     pub use_velocity: bool,
+    /// How much older the fix's velocity is than its time stamp (s): many receivers' velocity
+    /// (Doppler, filtered) lags their position (a recorded u-blox: 0.13 s). The filter compares
+    /// it with the INS velocity of that earlier time.
+    pub velocity_latency_s: f64,
     /// Fuse GPS height while navigating. Receivers' height errors wander for minutes; fused
     /// while parked (the alignment) they anchor the barometer's height reference, fused while
     /// driving their running mean would become relative height error (default off: the
@@ -141,6 +145,7 @@ impl Default for GpsConfig {
             gate_sigma: 5.0,
             reset_after_rejections: 5,
             use_velocity: true,
+            velocity_latency_s: 0.0,
             height_while_navigating: false,
         }
     }

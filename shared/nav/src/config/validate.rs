@@ -50,6 +50,9 @@ impl NavConfig {
         if !(0.0..=0.99).contains(&self.gps.correlated_fraction) {
             return bad("gps.correlated_fraction must be in [0, 0.99]".into());
         }
+        if !(0.0..=1.0).contains(&self.gps.velocity_latency_s) {
+            return bad(format!("gps.velocity_latency_s = {} must be in [0, 1] s", self.gps.velocity_latency_s));
+        }
         if self.output.decimation == 0 {
             return bad("output.decimation must be ≥ 1".into());
         }

@@ -97,7 +97,12 @@ impl Ekf {
             self.stats.gps_fused += u64::from(fused > 0);
             if let (true, Some(v)) = (g.use_velocity, fix.vel_ned_m_s) {
                 let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
-                let resid = v - (s.vel_ned + lever_v);
+                // the INS velocity at the time the fix's velocity is of (its latency before
+                // the fix), from the state's acceleration (specific force plus gravity, NED)
+                let back_s = crate::time::dt_s(fix.t_ns, s.t_ns) + g.velocity_latency_s;
+                let accel_ned = s.q_bn * s.f_b + Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
+                let v_ins = if g.velocity_latency_s > 0.0 { s.vel_ned - accel_ned * back_s } else { s.vel_ned };
+                let resid = v - (v_ins + lever_v);
                 let (_, r) = self.fuse(&aiding::gps::velocity(&resid, &lever_v, sacc), g.gate_sigma);
                 self.stats.gps_velocity_rejected += u64::from(r);
             }
