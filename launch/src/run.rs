@@ -211,7 +211,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         Some(d) => d,
         None => default_date(&profile.sources)?,
     };
-    let first_imu_ns = first_imu_time(&profile.sources)?;
+    let first_imu_ns = first_imu_time(&profile.sources, nav.latencies_ns()[0])?;
     let spec = RunSpec {
         launcher_pid: std::process::id(),
         bus: bus.clone(),
@@ -374,9 +374,9 @@ fn imu_span(sources: &BTreeMap<Sensor, SourceSpec>, first_ns: i64) -> Option<(f6
 }
 
 /// Event time of the IMU stream's first sample (the live run's clock starts there).
-fn first_imu_time(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<i64> {
+fn first_imu_time(sources: &BTreeMap<Sensor, SourceSpec>, latency_ns: i64) -> Result<i64> {
     let Some(spec) = sources.get(&Sensor::Imu) else { return Ok(0) };
-    let mut src = strapnav_node::source::open(Sensor::Imu, spec)?;
+    let mut src = strapnav_node::source::open(Sensor::Imu, spec, latency_ns)?;
     Ok(src.next_sample()?.map(|s| s.t_ns()).unwrap_or(0))
 }
 

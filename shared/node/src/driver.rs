@@ -61,7 +61,8 @@ fn wait_for_start(bus: &Bus) -> Result<Option<RunStart>, BusError> {
 /// Run the driver of `sensor` as node `name`.
 pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError> {
     let src = spec.sources.get(&sensor).ok_or(DriverError::NoSource(sensor.name()))?;
-    let source = source::open(sensor, src)?;
+    let k = Sensor::ALL.iter().position(|s| *s == sensor).unwrap_or(0);
+    let source = source::open(sensor, src, spec.nav.latencies_ns()[k])?;
     let bus = Bus::open(&spec.bus_config(), name)?;
     match sensor {
         Sensor::Imu => {

@@ -65,13 +65,15 @@ pub trait Source {
 
 struct FileSource<R: Record + ToInput> {
     reader: CsvReader<R>,
+    /// the sensor's time-stamp latency, subtracted from every stamp (ns)
+    latency_ns: i64,
 }
 
 impl<R: Record + ToInput> Source for FileSource<R> {
     fn next_sample(&mut self) -> Result<Option<Sample>, SourceError> {
         for row in self.reader.by_ref() {
             if let Some(i) = row?.to_input() {
-                return Ok(Some(Sample::of(i)));
+                return Ok(Some(Sample::of(i.earlier_by(self.latency_ns))));
             }
         }
         Ok(None)
@@ -103,23 +105,24 @@ impl Source for SimSource {
     }
 }
 
-fn file<R: Record + ToInput + 'static>(ds: &Dataset) -> Result<Box<dyn Source>, SourceError> {
+fn file<R: Record + ToInput + 'static>(ds: &Dataset, latency_ns: i64) -> Result<Box<dyn Source>, SourceError> {
     match ds.optional_reader::<R>()? {
-        Some(reader) => Ok(Box::new(FileSource { reader })),
+        Some(reader) => Ok(Box::new(FileSource { reader, latency_ns })),
         None => Err(SourceError::NoFile(R::FILE_NAME.trim_end_matches(".csv"))),
     }
 }
 
-/// Open the source of `sensor`.
-pub fn open(sensor: Sensor, spec: &SourceSpec) -> Result<Box<dyn Source>, SourceError> {
+/// Open the source of `sensor`; a recording's stamps are taken `latency_ns` earlier (the
+/// sensor's configured latency; a simulation's stamps are its event times).
+pub fn open(sensor: Sensor, spec: &SourceSpec, latency_ns: i64) -> Result<Box<dyn Source>, SourceError> {
     match spec {
         SourceSpec::Dataset { dir } => {
             let ds = Dataset::open(Path::new(dir))?;
             match sensor {
-                Sensor::Imu => file::<ImuRow>(&ds),
-                Sensor::Gps => file::<GpsRow>(&ds),
-                Sensor::Baro => file::<BaroRow>(&ds),
-                Sensor::Mag => file::<MagRow>(&ds),
+                Sensor::Imu => file::<ImuRow>(&ds, latency_ns),
+                Sensor::Gps => file::<GpsRow>(&ds, latency_ns),
+                Sensor::Baro => file::<BaroRow>(&ds, latency_ns),
+                Sensor::Mag => file::<MagRow>(&ds, latency_ns),
             }
         }
         SourceSpec::Sim { scenario, seed } => {

@@ -8,13 +8,15 @@ use strapnav_nav::pipeline::Input;
 struct Stream<R: Record + ToInput> {
     reader: CsvReader<R>,
     head: Option<Input>,
+    /// subtracted from every stamp (the sensor's configured latency, ns)
+    latency_ns: i64,
     /// rows whose time cannot be represented in nanoseconds
     unrepresentable: u64,
 }
 
 impl<R: Record + ToInput> Stream<R> {
     fn new(reader: CsvReader<R>) -> Result<Self, CsvError> {
-        let mut s = Self { reader, head: None, unrepresentable: 0 };
+        let mut s = Self { reader, head: None, latency_ns: 0, unrepresentable: 0 };
         s.advance()?;
         Ok(s)
     }
@@ -24,7 +26,7 @@ impl<R: Record + ToInput> Stream<R> {
         for row in self.reader.by_ref() {
             match row?.to_input() {
                 Some(i) => {
-                    self.head = Some(i);
+                    self.head = Some(i.earlier_by(self.latency_ns));
                     break;
                 }
                 None => self.unrepresentable += 1,
@@ -50,6 +52,24 @@ impl DatasetInputs {
             baro: ds.baro()?.map(Stream::new).transpose()?,
             mag: ds.mag()?.map(Stream::new).transpose()?,
         })
+    }
+
+    /// Subtract each sensor's time-stamp latency (ns; IMU, GPS, baro, mag) from its stamps, so
+    /// the inputs merge at their measurements' times.
+    pub fn with_latencies(mut self, latency_ns: [i64; 4]) -> Self {
+        fn shift<R: Record + ToInput>(s: &mut Stream<R>, l: i64) {
+            s.latency_ns = l;
+            s.head = s.head.map(|i| i.earlier_by(l));
+        }
+        shift(&mut self.imu, latency_ns[0]);
+        shift(&mut self.gps, latency_ns[1]);
+        if let Some(s) = &mut self.baro {
+            shift(s, latency_ns[2]);
+        }
+        if let Some(s) = &mut self.mag {
+            shift(s, latency_ns[3]);
+        }
+        self
     }
 
     /// The next input, `Ok(None)` at the end of every file.

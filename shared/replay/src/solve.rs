@@ -42,7 +42,7 @@ pub fn solve(
 ) -> Result<SolveSummary, SolveError> {
     std::fs::create_dir_all(out).map_err(|source| SolveError::Create { path: out.display().to_string(), source })?;
     let mut pipeline = Pipeline::new(cfg, date)?;
-    let mut inputs = DatasetInputs::open(ds)?;
+    let mut inputs = DatasetInputs::open(ds)?.with_latencies(cfg.latencies_ns());
     let mut writer = CsvWriter::<SolutionRow>::create(&out.join("solution.csv"))?;
     let (mut n, mut imu, mut rows) = (0u64, 0u64, 0u64);
     while let Some(input) = inputs.next_input()? {

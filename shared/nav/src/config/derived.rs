@@ -19,6 +19,11 @@ impl NavConfig {
         duration_ns(self.ekf.correction_delay_s)
     }
 
+    /// Each sensor's time-stamp latency (ns), in stream order: IMU, GPS, baro, magnetometer.
+    pub fn latencies_ns(&self) -> [i64; 4] {
+        [self.imu.latency_s, self.gps.latency_s, self.baro.latency_s, self.mag.latency_s].map(duration_ns)
+    }
+
     /// The GPS timeout (ns).
     pub fn gps_timeout_ns(&self) -> i64 {
         duration_ns(self.gps.timeout_s)

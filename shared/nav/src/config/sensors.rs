@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 pub struct ImuConfig {
     /// Nominal rate (Hz): the first interval's length and the stale/gap thresholds.
     pub rate_hz: f64,
+    /// How much later than the measurement its time stamp is (s): the logging or transport
+    /// delay of a recording (a recorded car's IMU log: 0.25 s). Subtracted from the stamps of
+    /// recorded data (dataset sources, `solve`) before anything else sees them.
+    pub latency_s: f64,
     /// An interval longer than this (s) is a gap: the missing samples are bridged with the last
     /// one held (up to 2 s), counted.
     pub max_gap_s: f64,
@@ -39,6 +43,10 @@ pub struct ImuConfig {
 pub struct GpsConfig {
     /// No valid fix for this long (s) is an outage (paper: 1 Hz receiver; 1.5 periods).
     pub timeout_s: f64,
+    /// How much later than the measurement its time stamp is (s): the logging or transport
+    /// delay of a recording (a recorded car's IMU log: 0.25 s). Subtracted from the stamps of
+    /// recorded data (dataset sources, `solve`) before anything else sees them.
+    pub latency_s: f64,
     /// A fix reporting worse horizontal accuracy (m) is not used and counts as missing.
     pub max_hacc_m: f64,
     /// Antenna position in body FRD relative to the IMU (m).
@@ -74,6 +82,10 @@ pub struct GpsConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct BaroConfig {
     pub enabled: bool,
+    /// How much later than the measurement its time stamp is (s): the logging or transport
+    /// delay of a recording (a recorded car's IMU log: 0.25 s). Subtracted from the stamps of
+    /// recorded data (dataset sources, `solve`) before anything else sees them.
+    pub latency_s: f64,
     /// Height noise 1-σ per sample (m): BMP180 0.03 hPa ≈ 0.25 m.
     pub noise_m: f64,
     /// Random walk of the baro bias (m/√s): weather and drift.
@@ -86,6 +98,10 @@ pub struct BaroConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct MagConfig {
     pub enabled: bool,
+    /// How much later than the measurement its time stamp is (s): the logging or transport
+    /// delay of a recording (a recorded car's IMU log: 0.25 s). Subtracted from the stamps of
+    /// recorded data (dataset sources, `solve`) before anything else sees them.
+    pub latency_s: f64,
     /// Heading 1-σ of one fused sample (deg), what is left once the residual hard and soft
     /// iron are filter states: the sensor's noise and the tilt error's lever (tan dip × tilt).
     /// The TCM2-50 gives 1.0° level. Without the soft-iron states the residual is a slowly
@@ -114,6 +130,7 @@ impl Default for ImuConfig {
     fn default() -> Self {
         Self {
             rate_hz: 100.0,
+            latency_s: 0.0,
             max_gap_s: 0.1,
             gyro_bias_rad_s: [0.0; 3],
             gyro_scale_factor: [0.0; 3],
@@ -134,6 +151,7 @@ impl Default for GpsConfig {
     fn default() -> Self {
         Self {
             timeout_s: 1.5,
+            latency_s: 0.0,
             max_hacc_m: 15.0,
             lever_arm_m: [0.0; 3],
             default_hacc_m: 3.0,
@@ -153,7 +171,7 @@ impl Default for GpsConfig {
 
 impl Default for BaroConfig {
     fn default() -> Self {
-        Self { enabled: true, noise_m: 0.3, bias_walk_m_sqrt_s: 0.02, gate_sigma: 5.0 }
+        Self { enabled: true, latency_s: 0.0, noise_m: 0.3, bias_walk_m_sqrt_s: 0.02, gate_sigma: 5.0 }
     }
 }
 
@@ -161,6 +179,7 @@ impl Default for MagConfig {
     fn default() -> Self {
         Self {
             enabled: true,
+            latency_s: 0.0,
             heading_sigma_deg: 1.0,
             declination_deg: None,
             hard_iron_ut: [0.0; 3],

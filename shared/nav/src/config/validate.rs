@@ -50,6 +50,16 @@ impl NavConfig {
         if !(0.0..=0.99).contains(&self.gps.correlated_fraction) {
             return bad("gps.correlated_fraction must be in [0, 0.99]".into());
         }
+        for (name, v) in [
+            ("imu.latency_s", self.imu.latency_s),
+            ("gps.latency_s", self.gps.latency_s),
+            ("baro.latency_s", self.baro.latency_s),
+            ("mag.latency_s", self.mag.latency_s),
+        ] {
+            if !(0.0..=10.0).contains(&v) {
+                return bad(format!("{name} = {v} must be in [0, 10] s"));
+            }
+        }
         if !(0.0..=1.0).contains(&self.gps.velocity_latency_s) {
             return bad(format!("gps.velocity_latency_s = {} must be in [0, 1] s", self.gps.velocity_latency_s));
         }

@@ -42,6 +42,18 @@ impl Input {
     pub fn stream(&self) -> usize {
         usize::from(self.priority())
     }
+
+    /// The input stamped `latency_ns` earlier: its measurement's time, from a stamp that came
+    /// that much after it (a recording's logging delay).
+    pub fn earlier_by(mut self, latency_ns: i64) -> Self {
+        match &mut self {
+            Input::Imu(s) => s.t_ns -= latency_ns,
+            Input::Gps(s) => s.t_ns -= latency_ns,
+            Input::Baro(s) => s.t_ns -= latency_ns,
+            Input::Mag(s) => s.t_ns -= latency_ns,
+        }
+        self
+    }
 }
 
 /// Stream indices of the strapdown's runner.
