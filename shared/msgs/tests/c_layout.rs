@@ -12,7 +12,10 @@ macro_rules! layout {
     };
 }
 
-fn rust_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+/// A struct's name, size and (field, offset) list.
+type Layout = (&'static str, usize, Vec<(&'static str, usize)>);
+
+fn rust_layouts() -> Vec<Layout> {
     vec![
         layout!(ImuSample { t_ns, seq, flags, _reserved, gyro_rad_s, accel_m_s2 }),
         layout!(GpsFix { t_ns, seq, flags, fix, lat_rad, lon_rad, h_m, vel_ned_m_s, hacc_m, vacc_m, sacc_m_s }),

@@ -85,15 +85,13 @@ fn node(a: &RoleArgs) -> Result<Node<ipc::Service>, Err> {
     Ok(NodeBuilder::new().name(&name).config(&cfg).create::<ipc::Service>()?)
 }
 
-fn services<M: Message>(
-    node: &Node<ipc::Service>,
-) -> Result<
-    (
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>,
-        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-    ),
-    Err,
-> {
+/// A topic's publish-subscribe service and its event service.
+type Services<M> = (
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>,
+    iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+);
+
+fn services<M: Message>(node: &Node<ipc::Service>) -> Result<Services<M>, Err> {
     let name: ServiceName = M::TOPIC.try_into()?;
     let ps = node
         .service_builder(&name)
