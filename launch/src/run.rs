@@ -195,7 +195,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         let n = e.file_name().to_string_lossy().to_string();
         // the last run's logs and checkpoints (messages.log too: a restarted recorder appends
         // to the log it finds, so a new run must not find one)
-        if n.ends_with(".resume") || n.ends_with(".log") {
+        if n.ends_with(".resume") || n.ends_with(".resume.tmp") || n.ends_with(".log") {
             let _ = std::fs::remove_file(e.path());
         }
     }

@@ -100,9 +100,12 @@ fn a_run_touches_only_what_it_owns_and_refuses_what_a_live_run_holds() {
         let now = shm_files(&prefix_a);
         assert!(shm_a.iter().all(|f| now.contains(f)), "{tag}: the live run's shared memory was touched");
         let now = files(&out_a);
-        // every file is still there, and the logs have not shrunk (a driver rewrites its small
-        // `.resume` file as it goes: only that it exists counts)
-        let kept = |(f, size): (&String, &u64)| now.get(f).is_some_and(|n| n >= size || f.ends_with(".resume"));
+        // every file is still there, and the logs have not shrunk (a stage rewrites its
+        // `.resume` checkpoint as it goes: only that it exists counts; the `.resume.tmp` it
+        // writes first exists only for the instant before the rename)
+        let kept = |(f, size): (&String, &u64)| {
+            f.ends_with(".resume.tmp") || now.get(f).is_some_and(|n| n >= size || f.ends_with(".resume"))
+        };
         assert!(out_files.iter().all(kept), "{tag}: the live run's output changed: {out_files:?} → {now:?}");
     };
     // B: a prefix that is the beginning of A's

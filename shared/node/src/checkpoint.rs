@@ -12,12 +12,20 @@ pub fn path(spec: &RunSpec, name: &str) -> PathBuf {
     spec.out.dir.join(format!(".{name}.resume"))
 }
 
+/// Where a checkpoint is written before it is renamed over `path`: `.NAME.resume.tmp` (a
+/// process killed mid-write leaves only this, removed with the checkpoints when a run starts).
+pub fn temporary(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
 /// Write `value` to `path` (a temporary file renamed over it). Errors are the caller's to
 /// count: a checkpoint that could not be written only makes a restart start afresh.
 pub fn write<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
     let bytes = bincode::serde::encode_to_vec(value, bincode::config::standard())
         .map_err(|e| std::io::Error::other(e.to_string()))?;
-    let tmp = path.with_extension("tmp");
+    let tmp = temporary(path);
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, path)
 }
@@ -127,6 +135,8 @@ mod tests {
         assert_eq!(read::<Vec<f64>>(&p), Ok(None));
         write(&p, &vec![1.0, 2.5]).unwrap();
         assert_eq!(read::<Vec<f64>>(&p), Ok(Some(vec![1.0, 2.5])));
+        assert_eq!(temporary(&p), dir.join(".x.resume.tmp"), "the run's start removes it with the checkpoints");
+        assert!(!temporary(&p).exists(), "renamed over the checkpoint");
         std::fs::write(&p, [0xff, 0xff, 0xff]).unwrap();
         assert!(read::<Vec<f64>>(&p).is_err());
         let _ = std::fs::remove_dir_all(&dir);

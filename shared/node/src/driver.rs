@@ -36,7 +36,7 @@ fn read_checkpoint(path: &Path) -> Option<i64> {
 }
 
 fn write_checkpoint(path: &Path, t_ns: i64) {
-    let tmp = path.with_extension("tmp");
+    let tmp = crate::checkpoint::temporary(path);
     if std::fs::write(&tmp, t_ns.to_string()).is_ok() {
         let _ = std::fs::rename(&tmp, path);
     }
