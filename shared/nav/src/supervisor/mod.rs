@@ -316,6 +316,17 @@ mod tests {
         GpsFix { valid: true, hacc_m: Some(2.0), ..GpsFix::no_fix((t_s * 1e9) as i64) }
     }
 
+    /// Aligning at 0 s, a fix at 0.5 s, navigating (NAV) at 1 s; the changes so far taken.
+    fn navigating_at_1s() -> Supervisor {
+        let mut s = Supervisor::new(&NavConfig::default());
+        s.on_ins(&ins(0.0, InsPhase::Coarse));
+        s.on_gps(&fix(0.5));
+        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        assert_eq!(s.mode(), Mode::Nav);
+        s.take_changes().for_each(drop);
+        s
+    }
+
     #[test]
     fn outage_is_declared_at_the_deadline_and_ends_at_the_first_good_fix() {
         let mut s = Supervisor::new(&NavConfig::default());
@@ -357,11 +368,7 @@ mod tests {
 
     #[test]
     fn a_restarted_strapdowns_gap_is_its_stall_not_the_imus_silence() {
-        let mut s = Supervisor::new(&NavConfig::default());
-        s.on_ins(&ins(0.0, InsPhase::Coarse));
-        s.on_gps(&fix(0.5));
-        s.on_ins(&ins(1.0, InsPhase::Navigating));
-        s.take_changes().for_each(drop);
+        let mut s = navigating_at_1s();
         // 0.8 s without states, then the restarted strapdown's first
         s.on_gps(&fix(1.5));
         s.on_ins(&InsState { resumed: true, ..ins(1.8, InsPhase::Navigating) });
@@ -373,19 +380,12 @@ mod tests {
         assert_eq!(changes[1].t_ns, 1_000_000_000 + stale, "from when the states were overdue");
         assert_eq!((changes[2].mode, changes[2].t_ns), (Mode::Nav, 1_800_000_000));
         // no other input in the gap: said as the strapdown's at once
-        let mut s = Supervisor::new(&NavConfig::default());
-        s.on_ins(&ins(0.0, InsPhase::Coarse));
-        s.on_gps(&fix(0.5));
-        s.on_ins(&ins(1.0, InsPhase::Navigating));
-        s.take_changes().for_each(drop);
+        let mut s = navigating_at_1s();
         s.on_ins(&InsState { resumed: true, ..ins(1.8, InsPhase::Navigating) });
         let reasons: Vec<Reason> = s.take_changes().map(|c| c.reason).collect();
         assert_eq!(reasons, [Reason::StrapdownStalled, Reason::StrapdownResumed]);
         // the same gap without the flag is the IMU's
-        let mut s = Supervisor::new(&NavConfig::default());
-        s.on_ins(&ins(0.0, InsPhase::Coarse));
-        s.on_gps(&fix(0.5));
-        s.on_ins(&ins(1.0, InsPhase::Navigating));
+        let mut s = navigating_at_1s();
         s.on_gps(&fix(1.5));
         s.on_ins(&ins(1.8, InsPhase::Navigating));
         assert!(s.take_changes().any(|c| c.reason == Reason::ImuStale));
