@@ -296,6 +296,32 @@ fn a_100_m_gps_jump_is_rejected() {
 }
 
 #[test]
+fn gps_positions_off_for_seconds_while_its_velocity_agrees_are_not_believed() {
+    // eight fixes 100 m off (a jump, multipath), their velocity right: the INS is sound
+    let s = drive_until(560.0);
+    let mut run = simulate(&s, 53);
+    for i in &mut run.inputs {
+        if let Input::Gps(f) = i
+            && (500_000_000_000..508_000_000_000).contains(&f.t_ns)
+        {
+            f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
+        }
+    }
+    let (sol, stats) = solve(&run, &NavConfig::default());
+    assert_eq!(stats.ekf.gps_rejected, 8, "{:?}", stats.ekf);
+    assert_eq!(stats.ekf.gps_resets, 0, "re-anchored onto the jump");
+    let worst = sol
+        .iter()
+        .filter(|x| x.t_ns > 495_000_000_000 && x.t_ns < 530_000_000_000)
+        .map(|x| {
+            let (p, _, _) = errors(&run, x);
+            p[0].hypot(p[1])
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 6.0, "the jump pulled the solution: {worst:.1} m");
+}
+
+#[test]
 fn bad_samples_are_refused_without_corrupting_state() {
     let s = drive_until(400.0);
     let run = simulate(&s, 61);

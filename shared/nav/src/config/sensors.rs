@@ -64,6 +64,10 @@ pub struct GpsConfig {
     /// Innovation gate (σ) and consecutive rejections before the filter re-anchors to GPS.
     pub gate_sigma: f64,
     pub reset_after_rejections: u32,
+    /// While the rejected fixes' own velocity agrees with the INS (its innovations pass the
+    /// gate), the INS is sound and the positions are what is wrong (a jump, multipath): the
+    /// filter re-anchors onto them only once they have been rejected this long (s).
+    pub reanchor_after_s: f64,
     /// Use GPS velocity.
     pub use_velocity: bool,
     /// How much older the fix's velocity is than its time stamp (s): many receivers' velocity
@@ -162,6 +166,7 @@ impl Default for GpsConfig {
             vertical_correlation_time_s: 60.0,
             gate_sigma: 5.0,
             reset_after_rejections: 5,
+            reanchor_after_s: 30.0,
             use_velocity: true,
             velocity_latency_s: 0.0,
             height_while_navigating: false,

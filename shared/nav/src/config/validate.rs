@@ -68,6 +68,7 @@ impl NavConfig {
         }
         let positive = [
             ("gps.gate_sigma", self.gps.gate_sigma),
+            ("gps.reanchor_after_s", self.gps.reanchor_after_s),
             ("baro.noise_m", self.baro.noise_m),
             ("baro.gate_sigma", self.baro.gate_sigma),
             ("mag.heading_sigma_deg", self.mag.heading_sigma_deg),

@@ -84,26 +84,44 @@ impl Ekf {
             })
             .fold(0.0, f64::max);
         let mut rejected = false;
+        let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
+        // the INS velocity at the time the fix's velocity is of (its latency before the fix),
+        // from the state's acceleration (specific force plus gravity, NED)
+        let v_ins = if g.velocity_latency_s > 0.0 {
+            let back_s = crate::time::dt_s(fix.t_ns, s.t_ns) + g.velocity_latency_s;
+            let accel_ned = s.q_bn * s.f_b + Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
+            s.vel_ned - accel_ned * back_s
+        } else {
+            s.vel_ned
+        };
+        let vel_obs = fix
+            .vel_ned_m_s
+            .filter(|_| g.use_velocity)
+            .map(|v| aiding::gps::velocity(&(v - (v_ins + lever_v)), &lever_v, sacc));
         if worst > g.gate_sigma * g.gate_sigma {
             rejected = true;
             self.stats.gps_rejected += 1;
             self.consecutive_gps_rejections += 1;
-            if self.consecutive_gps_rejections >= g.reset_after_rejections {
+            let first = *self.first_gps_rejection_ns.get_or_insert(fix.t_ns);
+            // the fix's velocity agreeing with the INS says the INS is sound: its positions are
+            // what is wrong, believed only once rejected for `reanchor_after_s`
+            let velocity_agrees = vel_obs.as_ref().is_some_and(|obs| {
+                obs.iter().all(|o| {
+                    let (nu, sv) = update::innovation(&self.x, &self.p, o);
+                    nu * nu / sv <= g.gate_sigma * g.gate_sigma
+                })
+            });
+            let long_enough = crate::time::dt_s(first, fix.t_ns) >= g.reanchor_after_s;
+            if self.consecutive_gps_rejections >= g.reset_after_rejections && (!velocity_agrees || long_enough) {
                 self.reanchor(&residual, &Vector3::new(hacc, hacc, vacc));
             }
         } else {
             self.consecutive_gps_rejections = 0;
+            self.first_gps_rejection_ns = None;
             let (fused, _) = self.fuse(&obs, g.gate_sigma);
             self.stats.gps_fused += u64::from(fused > 0);
-            if let (true, Some(v)) = (g.use_velocity, fix.vel_ned_m_s) {
-                let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
-                // the INS velocity at the time the fix's velocity is of (its latency before
-                // the fix), from the state's acceleration (specific force plus gravity, NED)
-                let back_s = crate::time::dt_s(fix.t_ns, s.t_ns) + g.velocity_latency_s;
-                let accel_ned = s.q_bn * s.f_b + Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
-                let v_ins = if g.velocity_latency_s > 0.0 { s.vel_ned - accel_ned * back_s } else { s.vel_ned };
-                let resid = v - (v_ins + lever_v);
-                let (_, r) = self.fuse(&aiding::gps::velocity(&resid, &lever_v, sacc), g.gate_sigma);
+            if let Some(obs) = &vel_obs {
+                let (_, r) = self.fuse(obs, g.gate_sigma);
                 self.stats.gps_velocity_rejected += u64::from(r);
             }
         }
@@ -116,6 +134,7 @@ impl Ekf {
     fn reanchor(&mut self, residual: &Vector3<f64>, sigma: &Vector3<f64>) {
         self.stats.gps_resets += 1;
         self.consecutive_gps_rejections = 0;
+        self.first_gps_rejection_ns = None;
         for k in 0..3 {
             let i = POS.at(k);
             self.x[i] += residual[k] - self.x[GM.at(k)];

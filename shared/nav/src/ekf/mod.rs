@@ -144,6 +144,8 @@ pub struct Ekf {
     last_mag_ns: Option<i64>,
     last_gps_ns: Option<i64>,
     consecutive_gps_rejections: u32,
+    /// event time of the first of the current run of rejected fixes
+    first_gps_rejection_ns: Option<i64>,
     seq: u64,
     out: Vec<EkfOutput>,
     epoch_flags: (bool, bool),
@@ -183,6 +185,7 @@ impl Ekf {
             last_mag_ns: None,
             last_gps_ns: None,
             consecutive_gps_rejections: 0,
+            first_gps_rejection_ns: None,
             seq: 0,
             out: Vec::new(),
             epoch_flags: (false, false),
@@ -273,6 +276,7 @@ impl Ekf {
             self.field = magnetic_field(&s.pos, self.date).ok();
         }
         self.consecutive_gps_rejections = 0;
+        self.first_gps_rejection_ns = None;
     }
 
     fn loop_gains(&self, t_ns: i64) -> LoopGains {
