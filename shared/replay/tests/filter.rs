@@ -270,28 +270,37 @@ fn the_magnetometer_soft_iron_is_learned_while_driving() {
     }
 }
 
+/// Move the GPS fixes stamped in `window` (ns) `north_m` to the north.
+fn move_fixes_north(run: &mut Run, window: std::ops::Range<i64>, north_m: f64) {
+    for i in &mut run.inputs {
+        if let Input::Gps(f) = i
+            && window.contains(&f.t_ns)
+        {
+            f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(north_m, 0.0, 0.0));
+        }
+    }
+}
+
+/// The largest horizontal error of the rows strictly inside `window` (ns), m.
+fn worst_horizontal(run: &Run, sol: &[strapnav_nav::pipeline::Solution], window: std::ops::Range<i64>) -> f64 {
+    sol.iter()
+        .filter(|x| x.t_ns > window.start && x.t_ns < window.end)
+        .map(|x| {
+            let (p, _, _) = errors(run, x);
+            p[0].hypot(p[1])
+        })
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn a_100_m_gps_jump_is_rejected() {
     let s = drive_until(560.0);
     let mut run = simulate(&s, 51);
-    for i in &mut run.inputs {
-        if let Input::Gps(f) = i
-            && f.t_ns == 500_000_000_000
-        {
-            f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
-        }
-    }
+    move_fixes_north(&mut run, 500_000_000_000..500_000_000_001, 100.0);
     let (sol, stats) = solve(&run, &NavConfig::default());
     assert_eq!(stats.ekf.gps_rejected, 1, "{:?}", stats.ekf);
     assert_eq!(stats.ekf.gps_resets, 0);
-    let worst = sol
-        .iter()
-        .filter(|x| x.t_ns > 495_000_000_000 && x.t_ns < 510_000_000_000)
-        .map(|x| {
-            let (p, _, _) = errors(&run, x);
-            p[0].hypot(p[1])
-        })
-        .fold(0.0, f64::max);
+    let worst = worst_horizontal(&run, &sol, 495_000_000_000..510_000_000_000);
     assert!(worst < 6.0, "the jump did not pull the solution: {worst} m");
 }
 
@@ -300,24 +309,11 @@ fn gps_positions_off_for_seconds_while_its_velocity_agrees_are_not_believed() {
     // eight fixes 100 m off (a jump, multipath), their velocity right: the INS is sound
     let s = drive_until(560.0);
     let mut run = simulate(&s, 53);
-    for i in &mut run.inputs {
-        if let Input::Gps(f) = i
-            && (500_000_000_000..508_000_000_000).contains(&f.t_ns)
-        {
-            f.pos = strapnav_earth::offset_geodetic(&f.pos, &nalgebra::Vector3::new(100.0, 0.0, 0.0));
-        }
-    }
+    move_fixes_north(&mut run, 500_000_000_000..508_000_000_000, 100.0);
     let (sol, stats) = solve(&run, &NavConfig::default());
     assert_eq!(stats.ekf.gps_rejected, 8, "{:?}", stats.ekf);
     assert_eq!(stats.ekf.gps_resets, 0, "re-anchored onto the jump");
-    let worst = sol
-        .iter()
-        .filter(|x| x.t_ns > 495_000_000_000 && x.t_ns < 530_000_000_000)
-        .map(|x| {
-            let (p, _, _) = errors(&run, x);
-            p[0].hypot(p[1])
-        })
-        .fold(0.0, f64::max);
+    let worst = worst_horizontal(&run, &sol, 495_000_000_000..530_000_000_000);
     assert!(worst < 6.0, "the jump pulled the solution: {worst:.1} m");
 }
 

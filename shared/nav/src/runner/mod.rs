@@ -146,11 +146,6 @@ impl<E> Runner<E> {
         }
     }
 
-    /// The feedback's progress (ns; `i64::MIN` before any).
-    pub fn feedback_ns(&self) -> i64 {
-        self.gate.map_or(i64::MIN, |g| g.feedback_ns)
-    }
-
     /// Handle the next input by `order` (see the module documentation). `credit(stream)`:
     /// whether the outputs of an input of that stream have room (replay only). The stage's
     /// outputs are appended to `out`.

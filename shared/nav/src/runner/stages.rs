@@ -96,11 +96,6 @@ impl StrapdownStage {
     pub fn epochs(&self) -> u64 {
         self.epochs
     }
-
-    /// Solutions published so far.
-    pub fn published(&self) -> u64 {
-        self.published
-    }
 }
 
 impl Stage for StrapdownStage {
