@@ -85,14 +85,22 @@ pub fn today() -> strapnav_earth::magnetic::CivilDate {
 }
 
 /// `strapnav solve`
-pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&Path>, sets: &[String]) -> Result<()> {
+pub fn solve(
+    dataset: &Path,
+    out: &Path,
+    filter: Option<&str>,
+    config: Option<&Path>,
+    sets: &[String],
+    smooth: bool,
+) -> Result<()> {
     let cfg = nav_config(filter, config, sets)?;
     let ds = strapnav_io::Dataset::open(dataset)?;
     let date = dataset_date(&ds);
     let total = count_lines(&ds.path_of::<strapnav_io::ImuRow>());
     let bar = progress::bar(total, "solving");
     let started = std::time::Instant::now();
-    let summary = strapnav_replay::solve(&ds, &cfg, date, out, |n| bar.set_position(n))
+    let options = strapnav_replay::SolveOptions { smooth };
+    let summary = strapnav_replay::solve(&ds, &cfg, date, out, options, |n| bar.set_position(n))
         .with_context(|| format!("solving {}", dataset.display()))?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
@@ -149,6 +157,19 @@ pub fn solve(dataset: &Path, out: &Path, filter: Option<&str>, config: Option<&P
     }
     for c in &s.mode_changes {
         say!("mode {:>9.2} s {:?}: {}", strapnav_nav::time::ns_to_s(c.t_ns), c.mode, c.reason.describe());
+    }
+    if let Some(m) = &summary.smoothed {
+        say!(
+            "{}: smoothed over {} filter epochs in {} stretch(es){}",
+            out.join(strapnav_replay::SMOOTHED_FILE).display(),
+            m.epochs,
+            m.segments,
+            if m.failures > 0 {
+                format!("; {} epochs kept forward (covariance not positive definite)", m.failures)
+            } else {
+                String::new()
+            }
+        );
     }
     Ok(())
 }

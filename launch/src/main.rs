@@ -58,6 +58,10 @@ enum Command {
         /// Override a configuration key, e.g. --set gps.lever_arm_m=[0,0,-1] (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also write smoothed.csv: the solution through a forward-backward
+        /// (Rauch-Tung-Striebel) smoother, each epoch informed by the data after it too.
+        #[arg(long)]
+        smooth: bool,
     },
     /// Run the distributed service: every process a launch profile names, over iceoryx2.
     Run {
@@ -163,8 +167,8 @@ fn main() -> ExitCode {
     strapnav_bus::watch_termination();
     let result = match cli.command {
         Command::Sim { scenario, seed, out } => commands::sim(&scenario, seed, &out),
-        Command::Solve { dataset, out, filter, config, sets } => {
-            commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets)
+        Command::Solve { dataset, out, filter, config, sets, smooth } => {
+            commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets, smooth)
         }
         Command::Run { profile, dataset, out, fast, speed, sets } => {
             let build_services = cli.build_services;

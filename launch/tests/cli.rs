@@ -237,3 +237,42 @@ fn import_reads_the_vendored_real_recording_and_refuses_what_it_cannot_do() {
     assert!(!o.status.success() && err.contains("the accelerometer is missing"), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+#[test]
+fn solve_smooth_adds_a_smoothed_solution_of_the_same_rows_and_refuses_the_paper_filter() {
+    let d = temp("smooth");
+    let recording = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/comma2k19-example");
+    let ds = d.join("ds");
+    assert!(strapnav(&["import", "comma2k19", recording.to_str().unwrap(), ds.to_str().unwrap()]).status.success());
+    let out = d.join("out");
+    let o = strapnav(&["solve", ds.to_str().unwrap(), "--out", out.to_str().unwrap(), "--smooth"]);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(said.contains("smoothed.csv: smoothed over") && said.contains("1 stretch"), "{said}");
+    let forward = std::fs::read_to_string(out.join("solution.csv")).unwrap();
+    let smoothed = std::fs::read_to_string(out.join("smoothed.csv")).unwrap();
+    // the same contract: header, rows, times and modes
+    assert_eq!(forward.lines().next(), smoothed.lines().next());
+    assert_eq!(forward.lines().count(), smoothed.lines().count());
+    let key = |l: &str| {
+        let f: Vec<&str> = l.split(',').collect();
+        (f[0].to_string(), f[10].to_string())
+    };
+    assert!(forward.lines().zip(smoothed.lines()).all(|(a, b)| key(a) == key(b)));
+    assert_ne!(forward, smoothed);
+    // the paper filter's magnetometer aiding cannot be run backwards: one line saying why
+    let o = strapnav(&[
+        "solve",
+        ds.to_str().unwrap(),
+        "--out",
+        d.join("p").to_str().unwrap(),
+        "--smooth",
+        "--filter",
+        "paper",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot be smoothed") && err.contains("paper.kp"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(!d.join("p").join("solution.csv").exists());
+}

@@ -24,6 +24,7 @@ pub mod merge;
 pub mod messages;
 pub mod pipeline;
 pub mod runner;
+pub mod smoother;
 pub mod stale;
 pub mod stationary;
 pub mod strapdown;

@@ -369,6 +369,17 @@ impl Pipeline {
         self.last_state.as_ref()
     }
 
+    /// Record the filter's epochs for a smoother (call before the first input; offline only,
+    /// see [`crate::smoother`]).
+    pub fn record_for_smoothing(&mut self) {
+        self.ekf.record_for_smoothing();
+    }
+
+    /// The filter's record for the smoother, after [`Pipeline::finish`].
+    pub fn take_smoother_log(&mut self) -> Option<crate::smoother::SmootherLog> {
+        self.ekf.take_smoother_log()
+    }
+
     /// The stages, for tests and diagnostics.
     pub fn ekf(&self) -> &Ekf {
         &self.ekf

@@ -8,4 +8,4 @@ pub mod solve;
 
 pub use convert::{solution_row, to_input};
 pub use merge::DatasetInputs;
-pub use solve::{SolveError, SolveSummary, solve};
+pub use solve::{SMOOTHED_FILE, SolveError, SolveOptions, SolveSummary, solve};

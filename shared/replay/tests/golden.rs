@@ -29,7 +29,7 @@ fn golden_replay_reproduces_the_committed_solution() {
     let cfg = NavConfig::from_toml(&std::fs::read_to_string(dir.join("nav.toml")).unwrap(), "nav.toml").unwrap();
     let out = std::env::temp_dir().join(format!("strapnav-golden-{}", std::process::id()));
     let date = ds.meta.date.unwrap();
-    strapnav_replay::solve(&ds, &cfg, date, &out, |_| {}).unwrap();
+    strapnav_replay::solve(&ds, &cfg, date, &out, Default::default(), |_| {}).unwrap();
     let produced = out.join("solution.csv");
     let committed = dir.join("solution.csv");
     if std::env::var_os("STRAPNAV_BLESS").is_some() {

@@ -55,7 +55,7 @@ fn a_gps_stamped_late_is_taken_back_by_its_configured_latency() {
     let solve_offset = |ds_dir: &Path, cfg: &NavConfig, name: &str| {
         let ds = Dataset::open(ds_dir).unwrap();
         let out = dir.join(name);
-        let summary = strapnav_replay::solve(&ds, cfg, s.scenario.date, &out, |_| {}).unwrap();
+        let summary = strapnav_replay::solve(&ds, cfg, s.scenario.date, &out, Default::default(), |_| {}).unwrap();
         (nav_rms(&ds, &out.join("solution.csv")), summary.stats.ekf.gps_time_offset_s)
     };
     let solve = |ds_dir: &Path, cfg: &NavConfig, name: &str| solve_offset(ds_dir, cfg, name).0;

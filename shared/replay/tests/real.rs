@@ -31,8 +31,18 @@ fn error(truth: &[TruthRow], r: &SolutionRow) -> ([f64; 2], f64) {
 fn solve_with(ds_dir: &Path, out: &Path, cfg: &NavConfig) -> (Vec<SolutionRow>, strapnav_nav::PipelineStats) {
     let ds = Dataset::open(ds_dir).unwrap();
     let date = ds.meta.date.unwrap();
-    let s = strapnav_replay::solve(&ds, cfg, date, out, |_| {}).unwrap();
+    let s = strapnav_replay::solve(&ds, cfg, date, out, Default::default(), |_| {}).unwrap();
     (read(&out.join("solution.csv")), s.stats)
+}
+
+/// The forward and the smoothed solution's rows.
+fn solve_smoothed(ds_dir: &Path, out: &Path, cfg: &NavConfig) -> (Vec<SolutionRow>, Vec<SolutionRow>) {
+    let ds = Dataset::open(ds_dir).unwrap();
+    let date = ds.meta.date.unwrap();
+    let options = strapnav_replay::SolveOptions { smooth: true };
+    let s = strapnav_replay::solve(&ds, cfg, date, out, options, |_| {}).unwrap();
+    assert_eq!(s.smoothed.map(|m| m.failures), Some(0));
+    (read(&out.join("solution.csv")), read(&out.join(strapnav_replay::SMOOTHED_FILE)))
 }
 
 fn solve(ds_dir: &Path, out: &Path) -> (Vec<SolutionRow>, strapnav_nav::PipelineStats) {
@@ -104,10 +114,16 @@ fn a_real_car_navigates_at_the_defaults_and_bridges_15_s_outages() {
         w.write(g).unwrap();
     }
     w.finish().unwrap();
-    let (rows, _) = solve(&cut, &dir.join("with-outages"));
+    let (rows, smoothed) = solve_smoothed(&cut, &dir.join("with-outages"), &NavConfig::default());
     let (dn, de, worst) = drift(&truth, &rows, &windows);
-    println!("15 s outages: drift RMS N/E {dn:.2}/{de:.2} m, worst {worst:.2} m");
+    let (sn, se, sworst) = drift(&truth, &smoothed, &windows);
+    println!(
+        "15 s outages: drift RMS N/E {dn:.2}/{de:.2} m, worst {worst:.2} m; smoothed {sn:.2}/{se:.2} m, worst \
+         {sworst:.2} m"
+    );
     assert!(worst < 10.0 && dn.hypot(de) < 4.0);
+    // bridged from both ends
+    assert!(sn.hypot(se) < 0.5 * dn.hypot(de) && sworst < worst);
 
     // the paper's filter on the same: no divergence (its PI magnetometer aiding must not steer
     // the attitude with the magnetometer that lies)

@@ -100,6 +100,7 @@ impl Ekf {
         self.last_gps_ns = c.last_gps_ns;
         self.last_mag_ns = c.last_mag_ns;
         self.resuming = true;
+        self.smoother_reset();
         self.stats.resumes += 1;
         Ok(())
     }

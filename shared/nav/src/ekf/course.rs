@@ -63,6 +63,7 @@ impl Ekf {
         pos_sigma_m: f64,
         vel_sigma_m_s: f64,
     ) {
+        self.smoother_reset();
         self.stats.heading_resets += 1;
         self.heading_observed = true;
         self.course_disagreements = 0;

@@ -226,6 +226,8 @@ pub struct Ekf {
     heading_observed: bool,
     /// consecutive fixes whose course disagrees with the INS heading and velocity
     course_disagreements: u32,
+    /// the record for the smoother, when one was asked for (see [`crate::smoother`])
+    smoothing: Option<Box<crate::smoother::SmootherLog>>,
     pub stats: EkfStats,
 }
 
@@ -272,7 +274,30 @@ impl Ekf {
             faults: FaultState::default(),
             heading_observed: false,
             course_disagreements: 0,
+            smoothing: None,
             stats: EkfStats::default(),
+        }
+    }
+
+    /// Record every epoch for a smoother from now on (offline: it keeps ~10 KB per epoch).
+    pub fn record_for_smoothing(&mut self) {
+        self.smoothing.get_or_insert_with(Box::default);
+    }
+
+    /// The smoother's record so far, ended with the current estimate; None unless asked for.
+    pub fn take_smoother_log(&mut self) -> Option<crate::smoother::SmootherLog> {
+        let mut log = self.smoothing.take()?;
+        log.finish(&self.x, &self.p);
+        Some(*log)
+    }
+
+    /// The estimate is about to jump where no linear model follows it (a heading set afresh, a
+    /// resumed checkpoint): the smoother does not carry information across. A re-anchored
+    /// position or a re-biased barometer is a linear jump, which the backward pass crosses
+    /// like an update (it bridges the outage that ended in it).
+    pub(crate) fn smoother_reset(&mut self) {
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.reset();
         }
     }
 
@@ -336,6 +361,9 @@ impl Ekf {
     }
 
     fn initialise(&mut self, s: &InsState) {
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.close(&self.x, &self.p, None);
+        }
         let c = &self.cfg;
         self.stats.initialisations += 1;
         self.active = true;
@@ -415,6 +443,9 @@ impl Ekf {
         }
         self.consecutive_gps_rejections = 0;
         self.first_gps_rejection_ns = None;
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.open(s.t_ns, &self.x, &self.p, true);
+        }
     }
 
     fn loop_gains(&self, t_ns: i64) -> LoopGains {
@@ -469,6 +500,9 @@ impl Ekf {
         let loops = self.loop_gains(t_ns);
         let f = model::system_matrix(&m, &self.cfg, &loops);
         let a = f.transition_minus_identity(dt);
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.close(&self.x, &self.p, Some(&a));
+        }
         self.x = a.apply_plus_identity(&self.x);
         let mut q = model::process_noise(&m, &self.cfg, dt, &self.gm_sigma, &loops);
         if self.acc.held_s > 0.0 {
@@ -488,6 +522,9 @@ impl Ekf {
         }
         let p = a.congruence_plus_identity(&self.p) + q;
         self.p = (p + p.transpose()) * 0.5;
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.open(t_ns, &self.x, &self.p, false);
+        }
         // the nominal GPS error decays like the process it models
         for (g, tau) in self.gm.iter_mut().zip(self.cfg.gps.correlation_times()) {
             *g *= (-dt / tau).exp();
@@ -598,6 +635,9 @@ impl Ekf {
             }
             self.pending.pop_front();
             subtract(&mut self.x, &c);
+            if let Some(l) = self.smoothing.as_deref_mut() {
+                l.applied(s.t_ns, &c);
+            }
         }
         if periodic {
             self.next_predict_ns = s.t_ns + self.interval_ns;
@@ -608,6 +648,7 @@ impl Ekf {
 
     /// Inject the filter-owned states, send the INS correction not yet sent, report 1-σ.
     fn emit(&mut self, t_ns: i64) {
+        let before = self.x;
         for k in 0..3 {
             self.gm[k] += self.x[GM.at(k)];
             self.x[GM.at(k)] = 0.0;
@@ -630,6 +671,9 @@ impl Ekf {
             *b += self.x[BARO.start];
         }
         self.x[BARO.start] = 0.0;
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.neutral(&(self.x - before));
+        }
 
         let mut remaining = self.x;
         for (_, _, c) in &self.pending {
@@ -660,6 +704,9 @@ impl Ekf {
                 (u, rest)
             }
         };
+        if let Some(l) = self.smoothing.as_deref_mut() {
+            l.offset(t_ns + self.delay_ns, &offset);
+        }
         self.seq += 1;
         if !u.is_zero() {
             self.pending.push_back((t_ns + self.delay_ns, self.seq, u));

@@ -89,3 +89,22 @@ pub fn drive_until(end: f64) -> Scenario {
     s.gps.outages.retain(|w| w[1] <= end);
     s
 }
+
+/// Solve `run` forward and through the smoother: (forward rows, smoothed rows, what the
+/// smoother did).
+pub fn solve_smoothed(
+    run: &Run,
+    cfg: &NavConfig,
+) -> (Vec<Solution>, Vec<Solution>, strapnav_nav::smoother::SmootherStats) {
+    let mut p = Pipeline::new(cfg, run.scenario.scenario.date).unwrap();
+    p.record_for_smoothing();
+    let mut forward = Vec::new();
+    for i in &run.inputs {
+        p.push(i);
+        forward.extend(p.take_solutions());
+    }
+    forward.extend(p.finish());
+    let track = strapnav_nav::smoother::SmoothedTrack::new(&p.take_smoother_log().unwrap());
+    let smoothed = forward.iter().map(|s| track.apply(s)).collect();
+    (forward, smoothed, track.stats)
+}

@@ -1,0 +1,96 @@
+//! Post-processing: a forward–backward (Rauch–Tung–Striebel) smoother over a recorded run, as
+//! GNSS/INS post-processors do. The forward filter records its epochs ([`SmootherLog`]) while
+//! it runs; [`SmoothedTrack::new`] runs the backward pass over them, and
+//! [`SmoothedTrack::apply`] turns each forward solution row into the smoothed one: every
+//! epoch then knows the measurements after it too, so an outage is bridged from both ends.
+//!
+//! Memory: about 10 KB per prediction epoch (`ekf.predict_interval_s`, 0.1 s by default),
+//! some 360 MB per hour of data.
+
+mod log;
+mod rts;
+
+pub use log::{Nav9, SmootherLog};
+pub use rts::SmootherStats;
+
+use crate::attitude::rotation;
+use crate::config::{FilterKind, NavConfig};
+use crate::pipeline::Solution;
+use crate::strapdown::offset_geodetic_small;
+use nalgebra::Vector3;
+use rts::SmoothedEpoch;
+
+/// The backward pass's result, ready to be applied to the forward rows.
+#[derive(Debug, Clone)]
+pub struct SmoothedTrack {
+    epochs: Vec<SmoothedEpoch>,
+    offsets: Vec<(i64, Nav9)>,
+    pub stats: SmootherStats,
+}
+
+/// Why a run with `cfg` cannot be smoothed, if it cannot: the `paper` filter's magnetometer
+/// PI aiding and gyro output damping steer the strapdown outside the filter's model, which a
+/// backward pass cannot follow (see [`rts`]).
+pub fn unsmoothable(cfg: &NavConfig) -> Option<String> {
+    if cfg.filter != FilterKind::Paper {
+        return None;
+    }
+    let p = &cfg.paper;
+    let pi = cfg.mag.enabled && p.kp.iter().chain(&p.ki).any(|g| *g != 0.0);
+    let why = match (pi, p.gyro_damping) {
+        (false, false) => return None,
+        (true, false) => "its magnetometer PI aiding (paper.kp, paper.ki)",
+        (false, true) => "its gyro output damping (paper.gyro_damping)",
+        (true, true) => "its magnetometer PI aiding (paper.kp, paper.ki) and gyro output damping",
+    };
+    Some(format!(
+        "the paper filter cannot be smoothed: {why} steers the strapdown outside the filter's model, which a \
+         backward pass cannot follow; smooth with the default filter (eskf)"
+    ))
+}
+
+fn v3(a: &Nav9, from: usize) -> Vector3<f64> {
+    Vector3::new(a[from], a[from + 1], a[from + 2])
+}
+
+impl SmoothedTrack {
+    /// Run the backward pass over `log`.
+    pub fn new(log: &SmootherLog) -> Self {
+        let (epochs, stats) = rts::backward(log);
+        Self { epochs, offsets: log.offsets.clone(), stats }
+    }
+
+    /// The smoothed row for the forward row `s`: unchanged where the filter did not run.
+    pub fn apply(&self, s: &Solution) -> Solution {
+        if s.std_pos_ned.is_none() {
+            return *s;
+        }
+        let k = self.epochs.partition_point(|e| e.t_ns <= s.t_ns);
+        let Some(epoch) = k.checked_sub(1).and_then(|k| self.epochs.get(k)) else { return *s };
+        // the forward row is the nominal plus the offset it carried; the nominal of rows before
+        // a correction applied within the epoch lacks it
+        let mut c = epoch.correction;
+        for (t, a) in &epoch.applied {
+            if *t > s.t_ns {
+                for (ci, ai) in c.iter_mut().zip(a) {
+                    *ci += ai;
+                }
+            }
+        }
+        let k = self.offsets.partition_point(|(t, _)| *t <= s.t_ns);
+        if let Some((_, o)) = k.checked_sub(1).and_then(|k| self.offsets.get(k)) {
+            for (ci, oi) in c.iter_mut().zip(o) {
+                *ci -= oi;
+            }
+        }
+        Solution {
+            pos: offset_geodetic_small(&s.pos, &v3(&c, 0)),
+            vel_ned: s.vel_ned + v3(&c, 3),
+            q_bn: rotation(&v3(&c, 6)) * s.q_bn,
+            std_pos_ned: Some(v3(&epoch.sigma, 0)),
+            std_vel_ned: Some(v3(&epoch.sigma, 3)),
+            std_att_ned: Some(v3(&epoch.sigma, 6)),
+            ..*s
+        }
+    }
+}
