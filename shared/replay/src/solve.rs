@@ -57,8 +57,11 @@ pub fn solve(
     options: SolveOptions,
     mut progress: impl FnMut(u64),
 ) -> Result<SolveSummary, SolveError> {
+    // the magnetometer PI aiding acts only on magnetometer data
+    let mut checked = cfg.clone();
+    checked.mag.enabled &= ds.has::<strapnav_io::MagRow>();
     if options.smooth
-        && let Some(why) = strapnav_nav::smoother::unsmoothable(cfg)
+        && let Some(why) = strapnav_nav::smoother::unsmoothable(&checked)
     {
         return Err(SolveError::CannotSmooth(why));
     }
