@@ -204,8 +204,13 @@ pub fn import(format: &str, src: &Path, out: &Path, imu_axes: Option<&str>) -> R
 /// What the fault detection saw, when it saw anything: rows flagged per input and why.
 fn faults_line(s: &strapnav_nav::PipelineStats) -> Option<String> {
     let (d, e) = (&s.strapdown, &s.ekf);
+    let held = if d.held_channels.is_empty() {
+        "IMU samples with a channel held (rail or stuck)".to_string()
+    } else {
+        format!("IMU samples with a channel held (rail or stuck: {})", d.held_channels)
+    };
     let causes = [
-        (d.held_samples, "IMU samples with a channel held (rail or stuck)"),
+        (d.held_samples, held.as_str()),
         (d.gaps, "IMU gaps bridged"),
         (e.gps_rejected, "GPS fixes rejected"),
         (e.gps_velocity_frozen, "GPS velocities frozen"),

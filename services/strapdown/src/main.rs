@@ -159,7 +159,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
         "{}: {last} IMU samples, {refused} inputs refused, duplicates dropped {:?}, {:?}",
         args.name,
         runner.merger().duplicates(),
-        stage.strapdown.stats
+        stage.strapdown.stats()
     );
     // nothing more to read: let go of the inputs, then wait for our subscribers
     warn_lost(&args.name, imu.as_ref());

@@ -358,7 +358,7 @@ impl Pipeline {
     /// Counters so far (stage counters copied in).
     pub fn stats(&self) -> PipelineStats {
         let mut s = self.stats.clone();
-        s.strapdown = self.strapdown_stage.strapdown.stats.clone();
+        s.strapdown = self.strapdown_stage.strapdown.stats();
         s.ekf = self.ekf.stats.clone();
         s.mode_changes = self.modes.clone();
         s

@@ -118,6 +118,9 @@ fn a_gyro_at_its_rail_is_held_and_flagged() {
     });
     report("z gyro at +20°/s 2 s", &o);
     assert!(o.flagged_after_s.is_some_and(|t| t <= 1.0));
+    // the z gyro, and only it, held for the 200 samples at the rail
+    assert!(o.stats.strapdown.held_channels.starts_with("gz "), "{:?}", o.stats.strapdown);
+    assert!(!o.stats.strapdown.held_channels.contains(','), "{:?}", o.stats.strapdown);
     assert!(o.faulty.0 <= 1.2 * o.clean.0 + 1.0);
 }
 

@@ -47,6 +47,8 @@ pub struct StrapdownStats {
     pub repeated: u64,
     /// Samples with a channel at its rail or stuck (held at its last good value).
     pub held_samples: u64,
+    /// Which channels were held, how often: "gz 200, ax 3" (filled by [`Strapdown::stats`]).
+    pub held_channels: String,
     /// IMU time of gaps mechanized straight at constant speed, beyond [`MAX_BRIDGE_S`] (s).
     pub coasted_s: f64,
     /// Navigation started in motion (no stop long enough to level).
@@ -564,6 +566,11 @@ impl Strapdown {
     }
 
     /// Apply an offset to the solution (paper profile: the estimate not fed back).
+    /// The counters, with which channels were held.
+    pub fn stats(&self) -> StrapdownStats {
+        StrapdownStats { held_channels: self.imu_check.summary(), ..self.stats.clone() }
+    }
+
     pub fn corrected(
         &self,
         s: &InsState,
