@@ -160,9 +160,10 @@ pub fn solve(
     }
     if let Some(m) = &summary.smoothed {
         say!(
-            "{}: smoothed over {} filter epochs in {} stretch(es){}",
+            "{}: smoothed over {} filter epochs ({:.0} MB recorded) in {} stretch(es){}",
             out.join(strapnav_replay::SMOOTHED_FILE).display(),
             m.epochs,
+            m.bytes as f64 / 1e6,
             m.segments,
             if m.failures > 0 {
                 format!("; {} epochs kept forward (covariance not positive definite)", m.failures)

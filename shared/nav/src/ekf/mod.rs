@@ -279,7 +279,7 @@ impl Ekf {
         }
     }
 
-    /// Record every epoch for a smoother from now on (offline: it keeps ~10 KB per epoch).
+    /// Record every epoch for a smoother from now on (offline: it keeps ~11 KB per epoch).
     pub fn record_for_smoothing(&mut self) {
         self.smoothing.get_or_insert_with(Box::default);
     }

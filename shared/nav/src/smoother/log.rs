@@ -94,14 +94,12 @@ pub struct SmootherLog {
 }
 
 impl SmootherLog {
-    /// Number of epochs recorded.
-    pub fn epochs(&self) -> usize {
-        self.epochs.len()
-    }
-
-    /// Bytes held (about), for the log's messages.
+    /// Bytes held (about): what recording cost.
     pub fn bytes(&self) -> usize {
-        self.epochs.len() * (2 * PACKED * 8 + 4 * N * 8 + 200 * 24)
+        let entry = std::mem::size_of::<(usize, usize, f64)>();
+        let phi: usize =
+            self.epochs.iter().filter_map(|e| e.phi_minus_identity.as_ref()).map(|s| s.entries.len()).sum();
+        self.epochs.len() * (std::mem::size_of::<Epoch>() + 2 * PACKED * 8) + phi * entry
     }
 
     fn open_epoch(&mut self) -> Option<&mut Epoch> {

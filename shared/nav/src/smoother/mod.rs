@@ -4,8 +4,8 @@
 //! [`SmoothedTrack::apply`] turns each forward solution row into the smoothed one: every
 //! epoch then knows the measurements after it too, so an outage is bridged from both ends.
 //!
-//! Memory: about 10 KB per prediction epoch (`ekf.predict_interval_s`, 0.1 s by default),
-//! some 360 MB per hour of data.
+//! Memory: about 11 KB per prediction epoch (`ekf.predict_interval_s`, 0.1 s by default),
+//! some 400 MB per hour of data (the solve's summary line says what it took).
 
 mod log;
 mod rts;
@@ -56,7 +56,8 @@ fn v3(a: &Nav9, from: usize) -> Vector3<f64> {
 impl SmoothedTrack {
     /// Run the backward pass over `log`.
     pub fn new(log: &SmootherLog) -> Self {
-        let (epochs, stats) = rts::backward(log);
+        let (epochs, mut stats) = rts::backward(log);
+        stats.bytes = log.bytes() as u64;
         Self { epochs, offsets: log.offsets.clone(), stats }
     }
 

@@ -34,6 +34,8 @@ pub(crate) struct SmoothedEpoch {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SmootherStats {
     pub epochs: u64,
+    /// memory the forward filter's record took (bytes)
+    pub bytes: u64,
     /// stretches smoothed on their own (the forward filter was reset between them)
     pub segments: u64,
     /// epochs where the smoother's algebra failed (a covariance not positive definite): the
