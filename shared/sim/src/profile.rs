@@ -75,6 +75,8 @@ pub struct Profile {
     /// body roll per lateral acceleration (rad per m/s²) and pitch per longitudinal (rad per m/s²)
     k_roll: f64,
     k_pitch: f64,
+    /// side slip per lateral acceleration (rad per m/s²)
+    k_slip: f64,
 }
 
 /// Builds the pieces one after another, each starting where the previous one ended.
@@ -137,6 +139,7 @@ impl Profile {
             pieces: b.pieces,
             k_roll: v.roll_per_lateral_accel_deg.to_radians(),
             k_pitch: v.pitch_per_accel_deg.to_radians(),
+            k_slip: v.slip_per_lateral_accel_deg.to_radians(),
         }
     }
 
@@ -170,8 +173,9 @@ impl Profile {
             speed_dot * sp + speed * psi_dot * cp,
             -(speed_dot * grade + speed * grade_dot),
         );
-        // the body leans out of a turn (centripetal acceleration v·ψ̇ to the right for ψ̇ > 0)
-        // and pitches up when accelerating
+        // the body leans out of a turn (centripetal acceleration v·ψ̇ to the right for ψ̇ > 0),
+        // yaws into it by the tyres' slip angle (its velocity, the course ψ, points outwards of
+        // its heading), and pitches up when accelerating
         let a_lat = speed * psi_dot;
         let a_lat_dot = speed_dot * psi_dot + speed * psi_ddot;
         Kinematics {
@@ -179,10 +183,10 @@ impl Profile {
             v_ned_dot,
             roll: bank - self.k_roll * a_lat,
             pitch: grade.atan() + self.k_pitch * speed_dot,
-            yaw: psi,
+            yaw: psi + self.k_slip * a_lat,
             roll_dot: bank_dot - self.k_roll * a_lat_dot,
             pitch_dot: grade_dot / (1.0 + grade * grade) + self.k_pitch * speed_ddot,
-            yaw_dot: psi_dot,
+            yaw_dot: psi_dot + self.k_slip * a_lat_dot,
             speed,
         }
     }

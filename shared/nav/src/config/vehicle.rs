@@ -78,6 +78,11 @@ pub struct NhcConfig {
     /// Body pitch on the suspension per m/s² of longitudinal acceleration (deg per m/s²;
     /// about 2°/g for a car): the vertical constraint's σ widens by speed × that angle.
     pub pitch_per_accel_deg_s2: f64,
+    /// The tyres' side slip per m/s² of lateral acceleration (deg per m/s²; a passenger car's
+    /// rear axle: about 0.3, from its load over the tyres' cornering stiffness): in a turn the
+    /// lateral constraint's σ widens by speed × that angle, since the velocity leaves the body's
+    /// axis by it for as long as the turn lasts.
+    pub slip_per_lateral_accel_deg_s2: f64,
     /// Point of the constraint (rear axle centre) in body FRD relative to the IMU (m).
     pub lever_arm_m: [f64; 3],
     /// Below this speed the constraint is left to the zero-velocity update (m/s).
@@ -138,6 +143,7 @@ impl Default for NhcConfig {
             sigma_lateral_m_s: 0.1,
             sigma_vertical_m_s: 0.1,
             pitch_per_accel_deg_s2: 0.2,
+            slip_per_lateral_accel_deg_s2: 0.3,
             lever_arm_m: [0.0; 3],
             min_speed_m_s: 1.0,
             mounting_deg: [0.0; 3],

@@ -52,16 +52,19 @@ impl Ekf {
             // the body pitches on its suspension when the car speeds up or brakes, so its
             // velocity leaves the body x axis by about V·k·a (rad): widen the vertical σ by it
             let g_ned = Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
-            let a_long = (c_bn.transpose() * (self.last_mean_f_ned + g_ned)).x;
-            let pitch = n.pitch_per_accel_deg_s2.to_radians() * a_long.abs();
+            let a_b = c_bn.transpose() * (self.last_mean_f_ned + g_ned);
+            let pitch = n.pitch_per_accel_deg_s2.to_radians() * a_b.x.abs();
             let sigma_vertical = n.sigma_vertical_m_s.hypot(speed * pitch);
+            // and its tyres slip in a turn: the velocity leaves the body's axis sideways
+            let slip = n.slip_per_lateral_accel_deg_s2.to_radians() * a_b.y.abs();
+            let sigma_lateral = n.sigma_lateral_m_s.hypot(speed * slip);
             let obs = aiding::vehicle::nhc(
                 &c_bn,
                 self.mount.matrix(),
                 &s.vel_ned,
                 &self.last_mean_w_b,
                 &Vector3::from(n.lever_arm_m),
-                n.sigma_lateral_m_s,
+                sigma_lateral,
                 sigma_vertical,
             );
             let (f, r) = self.fuse(&obs, 5.0);

@@ -87,6 +87,11 @@ pub struct Vehicle {
     pub roll_per_lateral_accel_deg: f64,
     /// Body pitch per longitudinal acceleration (deg per m/s²; nose up when accelerating).
     pub pitch_per_accel_deg: f64,
+    /// Side slip per lateral acceleration (deg per m/s²): the tyres' slip angle at the rear
+    /// axle, where the IMU is. In a turn the body yaws into it by this angle and its velocity
+    /// leaves the body's x axis outwards (a passenger car: about 0.3; 0 keeps the velocity on
+    /// the axis, which no real car does).
+    pub slip_per_lateral_accel_deg: f64,
     /// Largest yaw rate a segment may ask for (deg/s); keeps turns inside the gyro range.
     pub max_yaw_rate_deg_s: f64,
     /// Largest grade (%).

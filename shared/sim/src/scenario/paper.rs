@@ -72,6 +72,7 @@ impl Default for Vehicle {
             end_s: 900.0,
             roll_per_lateral_accel_deg: 0.5,
             pitch_per_accel_deg: 0.3,
+            slip_per_lateral_accel_deg: 0.0,
             max_yaw_rate_deg_s: 18.0,
             max_grade_pct: 15.0,
             segments: ROUTE
