@@ -17,6 +17,7 @@
 pub mod aiding;
 pub mod checkpoint;
 mod course;
+mod faults;
 mod measurements;
 pub mod model;
 pub mod sparse;
