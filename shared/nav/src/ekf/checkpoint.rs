@@ -35,6 +35,15 @@ pub struct Checkpoint {
     pub baro_bias_m: Option<f64>,
     pub last_gps_ns: Option<i64>,
     pub last_mag_ns: Option<i64>,
+    /// Something gave the heading already (else the next straight drive's course sets it).
+    #[serde(default)]
+    pub heading_observed: bool,
+    /// What the barometer's repeats have taught the frozen-sensor test: reading pairs seen,
+    /// and how many were identical.
+    #[serde(default)]
+    pub baro_pairs: u64,
+    #[serde(default)]
+    pub baro_equal_pairs: u64,
 }
 
 /// Why a checkpoint cannot be resumed from.
@@ -66,6 +75,9 @@ impl Ekf {
             baro_bias_m: self.baro_bias,
             last_gps_ns: self.last_gps_ns,
             last_mag_ns: self.last_mag_ns,
+            heading_observed: self.heading_observed,
+            baro_pairs: self.faults.baro_pairs,
+            baro_equal_pairs: self.faults.baro_equal_pairs,
         })
     }
 
@@ -99,6 +111,9 @@ impl Ekf {
         self.baro_bias = c.baro_bias_m;
         self.last_gps_ns = c.last_gps_ns;
         self.last_mag_ns = c.last_mag_ns;
+        self.heading_observed = c.heading_observed;
+        self.faults.baro_pairs = c.baro_pairs;
+        self.faults.baro_equal_pairs = c.baro_equal_pairs;
         self.resuming = true;
         self.smoother_reset();
         self.stats.resumes += 1;
@@ -161,12 +176,16 @@ mod tests {
         let mut a = Ekf::new(&cfg, date);
         assert!(a.checkpoint().is_none(), "nothing to resume before the filter runs");
         driven(&mut a, 0, 20_000);
+        // what the fault tests learnt, and that the heading is known, go on too
+        a.heading_observed = true;
+        (a.faults.baro_pairs, a.faults.baro_equal_pairs) = (900, 40);
         let c = a.checkpoint().expect("running"); // ok: test
         let mut b = Ekf::new(&cfg, date);
         b.resume(&c).expect("a checkpoint of a running filter resumes"); // ok: test
         assert!(b.is_active());
         assert_eq!(b.covariance(), a.covariance());
         assert_eq!(b.checkpoint(), Some(c.clone()));
+        assert!(b.heading_observed && (b.faults.baro_pairs, b.faults.baro_equal_pairs) == (900, 40));
         // the strapdown applied outputs of the old filter past the checkpoint: the new one's
         // numbers go past them
         b.on_ins(&state(20_500 * MS, c.seq + 7));
