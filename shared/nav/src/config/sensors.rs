@@ -134,6 +134,12 @@ pub struct MagConfig {
     /// varying 1–2° that turns with the heading, and fused at 1 Hz as if white it needs
     /// σ ≈ 4–5° to carry no more information than it has.
     pub heading_sigma_deg: f64,
+    /// Fuse the calibrated flux as a 3-D vector (each body axis against the World Magnetic
+    /// Model's field turned into the body) rather than as a heading: the vector also carries
+    /// roll and pitch. Each axis is weighted as the heading is: 1-σ = the horizontal field ×
+    /// `heading_sigma_deg` (20 µT × 1° = 0.35 µT). Closed-loop filter only: the `paper`
+    /// filter fuses the heading, as the paper does.
+    pub fuse_vector: bool,
     /// Declination (deg, east positive); `None`: World Magnetic Model at the dataset's place and date.
     pub declination_deg: Option<f64>,
     /// Hard/soft-iron calibration (Gebre-Egziabher ellipsoid fit): m_cal = soft · (m − hard).
@@ -227,6 +233,7 @@ impl Default for MagConfig {
             enabled: true,
             latency_s: 0.0,
             heading_sigma_deg: 1.0,
+            fuse_vector: true,
             declination_deg: None,
             hard_iron_ut: [0.0; 3],
             soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],

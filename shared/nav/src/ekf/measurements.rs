@@ -261,13 +261,26 @@ impl Ekf {
             self.faults.mag_until_ns = Some(m.t_ns + FAULT_FLAG_HOLD_NS);
             return Ok(());
         }
+        let estimated = aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron };
+        if mc.fuse_vector && self.cfg.filter == crate::config::FilterKind::Eskf {
+            let sigma_ut = field.b_ned_ut.xy().norm() * mc.heading_sigma_deg.to_radians();
+            let Some(obs) = aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, sigma_ut, estimated) else {
+                return Ok(());
+            };
+            let (f, r) = self.fuse(&obs, mc.gate_sigma);
+            self.stats.mag_fused += u64::from(f > 0);
+            self.stats.mag_rejected += u64::from(r > 0);
+            self.faults.mag_until_ns = (r > 0).then_some(m.t_ns + FAULT_FLAG_HOLD_NS);
+            self.emit(m.t_ns);
+            return Ok(());
+        }
         let Some(obs) = aiding::mag::heading_obs(
             &s.q_bn,
             &m_cal,
             &field.b_ned_ut,
             self.declination(),
             mc.heading_sigma_deg.to_radians(),
-            aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron },
+            estimated,
         ) else {
             return Ok(());
         };

@@ -82,9 +82,72 @@ pub fn heading_obs(
     Some(ScalarObs { h, residual: wrap_pi(measured - base), r: sigma_rad * sigma_rad })
 }
 
+/// The calibrated flux `m_cal` (body, µT, nominal hard and soft iron out) as three
+/// observations against the field `b_ned` turned into the body by the nominal attitude:
+/// m = S(Cᵀ(I − [ψ×])B) + δb, so ∂m/∂ψ = S Cᵀ[B×], ∂m/∂δb = I, ∂m/∂soft numerically. None when
+/// the reading is far from the Earth's field.
+pub fn vector_obs(
+    q_bn: &UnitQuaternion<f64>,
+    m_cal: &Vector3<f64>,
+    b_ned: &Vector3<f64>,
+    sigma_ut: f64,
+    estimated: Estimated,
+) -> Option<Vec<ScalarObs>> {
+    let (b, m) = (b_ned.norm(), m_cal.norm());
+    if m < 0.5 * b || m > 2.0 * b {
+        return None;
+    }
+    let c_nb = q_bn.inverse().to_rotation_matrix().into_inner();
+    let predicted = c_nb * b_ned;
+    let d_att = c_nb * b_ned.cross_matrix();
+    let eps = 1e-6;
+    let d_soft: Vec<Vector3<f64>> = (0..SOFT.len)
+        .map(|k| {
+            let mut ds = [0.0; 2];
+            ds[k] = eps;
+            (distort(&predicted, &ds) - predicted) / eps
+        })
+        .collect();
+    Some(
+        (0..3)
+            .map(|i| {
+                let mut h: Vec<(usize, f64)> = (0..3).map(|j| (ATT.at(j), d_att[(i, j)])).collect();
+                if estimated.hard_iron {
+                    h.push((MAG.at(i), 1.0));
+                }
+                if estimated.soft_iron {
+                    h.extend(d_soft.iter().enumerate().map(|(k, d)| (SOFT.at(k), d[i])));
+                }
+                ScalarObs { h, residual: m_cal[i] - predicted[i], r: sigma_ut * sigma_ut }
+            })
+            .collect(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_vector_observation_is_the_flux_an_attitude_error_would_give() {
+        let q = UnitQuaternion::from_euler_angles(0.05, -0.08, 2.3);
+        let b_ned = Vector3::new(19.0, 1.5, 44.0);
+        let psi = Vector3::new(2e-3, -1e-3, 3e-3);
+        // the true attitude (I + [ψ×]) C, its reading, fused against the nominal one
+        let q_true = UnitQuaternion::from_scaled_axis(psi) * q;
+        let m = q_true.inverse() * b_ned;
+        let obs = vector_obs(&q, &m, &b_ned, 0.35, Estimated { hard_iron: true, soft_iron: true }).unwrap();
+        for o in &obs {
+            let predicted: f64 =
+                o.h.iter().filter(|(i, _)| ATT.range().contains(i)).map(|(i, a)| a * psi[i - ATT.start]).sum();
+            // to first order: what is left is of order |ψ|²|B|
+            let second_order = psi.norm_squared() * b_ned.norm();
+            assert!(o.residual.abs() > 10.0 * second_order, "a test that can tell: {}", o.residual);
+            assert!((o.residual - predicted).abs() < second_order, "{} vs {predicted}", o.residual);
+        }
+        // a reading far from the Earth's field says nothing
+        assert!(vector_obs(&q, &(m * 3.0), &b_ned, 0.35, Estimated { hard_iron: true, soft_iron: true }).is_none());
+    }
 
     #[test]
     fn undistort_inverts_distort() {
