@@ -11,28 +11,14 @@ use strapnav_sim::Scenario;
 
 /// RMS over the paper's outages of the horizontal drift (error minus the error at the
 /// outage's start), N and E (m), and the RMS yaw error while navigating (deg).
-fn outage_drift(run: &Run, sol: &[Solution]) -> ([f64; 2], f64) {
-    let (mut s2, mut n) = ([0.0f64; 2], 0.0f64);
-    for w in &run.scenario.gps.outages {
-        let (start, end) = ((w[0] * 1e9) as i64, (w[1] * 1e9) as i64);
-        let inside: Vec<&Solution> = sol.iter().filter(|x| x.t_ns >= start && x.t_ns < end).collect();
-        let Some(first) = inside.first() else { continue };
-        let (p0, _, _) = errors(run, first);
-        for x in &inside {
-            let (p, _, _) = errors(run, x);
-            for k in 0..2 {
-                s2[k] += (p[k] - p0[k]).powi(2);
-            }
-            n += 1.0;
-        }
-    }
+fn drift_and_yaw(run: &Run, sol: &[Solution]) -> ([f64; 2], f64) {
     let (mut y2, mut m) = (0.0f64, 0.0f64);
     for x in sol.iter().filter(|x| x.t_ns >= 400_000_000_000) {
         let (_, _, a) = errors(run, x);
         y2 += a[2].to_degrees().powi(2);
         m += 1.0;
     }
-    (s2.map(|v| (v / n.max(1.0)).sqrt()), (y2 / m.max(1.0)).sqrt())
+    (outage_drift(run, sol), (y2 / m.max(1.0)).sqrt())
 }
 
 #[test]
@@ -44,8 +30,8 @@ fn a_skewed_imu_mounting_is_estimated() {
     let cfg = NavConfig::default();
     let (sol_square, _) = solve(&square, &cfg);
     let (sol_skewed, stats) = solve(&skewed, &cfg);
-    let (d_square, y_square) = outage_drift(&square, &sol_square);
-    let (d_skewed, y_skewed) = outage_drift(&skewed, &sol_skewed);
+    let (d_square, y_square) = drift_and_yaw(&square, &sol_square);
+    let (d_skewed, y_skewed) = drift_and_yaw(&skewed, &sol_skewed);
     eprintln!("square: drift N/E {d_square:.2?} m, yaw RMS {y_square:.2}°; skewed: {d_skewed:.2?} m, {y_skewed:.2}°");
     eprintln!("{:?}", stats.ekf);
     for k in 0..2 {

@@ -108,3 +108,23 @@ pub fn solve_smoothed(
     let smoothed = forward.iter().map(|s| track.apply(s)).collect();
     (forward, smoothed, track.stats)
 }
+
+/// RMS over the outages of the horizontal drift (error minus the error at the outage's
+/// start), N and E (m).
+pub fn outage_drift(run: &Run, sol: &[Solution]) -> [f64; 2] {
+    let (mut s2, mut n) = ([0.0f64; 2], 0.0f64);
+    for w in &run.scenario.gps.outages {
+        let (start, end) = ((w[0] * 1e9) as i64, (w[1] * 1e9) as i64);
+        let inside: Vec<&Solution> = sol.iter().filter(|x| x.t_ns >= start && x.t_ns < end).collect();
+        let Some(first) = inside.first() else { continue };
+        let (p0, _, _) = errors(run, first);
+        for x in &inside {
+            let (p, _, _) = errors(run, x);
+            for k in 0..2 {
+                s2[k] += (p[k] - p0[k]).powi(2);
+            }
+            n += 1.0;
+        }
+    }
+    s2.map(|v| (v / n.max(1.0)).sqrt())
+}
