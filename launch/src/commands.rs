@@ -85,6 +85,9 @@ pub fn today() -> strapnav_earth::magnetic::CivilDate {
 }
 
 /// `strapnav solve`
+/// Above this, `solve --smooth` says beforehand how much memory its record will hold (bytes).
+const SMOOTHING_NOTED_BYTES: f64 = 1e9;
+
 pub fn solve(
     dataset: &Path,
     out: &Path,
@@ -97,6 +100,19 @@ pub fn solve(
     let ds = strapnav_io::Dataset::open(dataset)?;
     let date = dataset_date(&ds);
     let total = count_lines(&ds.path_of::<strapnav_io::ImuRow>());
+    if smooth {
+        // the forward record is held in memory: say so before a long log fills it
+        let bytes = strapnav_nav::smoother::expected_bytes(&cfg, total as f64 / cfg.imu.rate_hz);
+        if bytes > SMOOTHING_NOTED_BYTES {
+            eprintln!(
+                "strapnav: note: smoothing {:.1} h of data holds about {:.1} GB in memory (about 11 KB per \
+                 filter epoch, one every ekf.predict_interval_s = {} s)",
+                total as f64 / cfg.imu.rate_hz / 3600.0,
+                bytes / 1e9,
+                cfg.ekf.predict_interval_s
+            );
+        }
+    }
     let bar = progress::bar(total, "solving");
     let started = std::time::Instant::now();
     let options = strapnav_replay::SolveOptions { smooth };

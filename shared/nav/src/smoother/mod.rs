@@ -28,6 +28,17 @@ pub struct SmoothedTrack {
     pub stats: SmootherStats,
 }
 
+/// What the forward record takes per prediction epoch (bytes, measured: 101 MB for the 8 900
+/// epochs of the paper drive).
+pub const BYTES_PER_EPOCH: f64 = 11_400.0;
+
+/// About how much memory smoothing `duration_s` of data with `cfg` will hold (bytes): an
+/// epoch per `ekf.predict_interval_s`, at most one per IMU sample.
+pub fn expected_bytes(cfg: &NavConfig, duration_s: f64) -> f64 {
+    let epoch_s = cfg.ekf.predict_interval_s.max(1.0 / cfg.imu.rate_hz.max(1.0));
+    duration_s.max(0.0) / epoch_s * BYTES_PER_EPOCH
+}
+
 /// Why a run with `cfg` cannot be smoothed, if it cannot: the `paper` filter's magnetometer
 /// PI aiding and gyro output damping steer the strapdown outside the filter's model, which a
 /// backward pass cannot follow (see [`rts`]).
@@ -93,5 +104,19 @@ impl SmoothedTrack {
             std_att_ned: Some(v3(&epoch.sigma, 6)),
             ..*s
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_expected_memory_counts_an_epoch_per_prediction_and_never_more_than_per_sample() {
+        let mut cfg = NavConfig::default();
+        let paper = expected_bytes(&cfg, 890.0);
+        assert!((paper - 101e6).abs() < 2e6, "{paper}");
+        cfg.ekf.predict_interval_s = 0.001;
+        assert!((expected_bytes(&cfg, 890.0) / paper - 10.0).abs() < 1e-9, "at most one per 100 Hz sample");
     }
 }
