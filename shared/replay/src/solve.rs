@@ -57,11 +57,8 @@ pub fn solve(
     options: SolveOptions,
     mut progress: impl FnMut(u64),
 ) -> Result<SolveSummary, SolveError> {
-    // the magnetometer PI aiding acts only on magnetometer data
-    let mut checked = cfg.clone();
-    checked.mag.enabled &= ds.has::<strapnav_io::MagRow>();
     if options.smooth
-        && let Some(why) = strapnav_nav::smoother::unsmoothable(&checked)
+        && let Some(why) = strapnav_nav::smoother::unsmoothable(cfg, ds.has::<strapnav_io::MagRow>())
     {
         return Err(SolveError::CannotSmooth(why));
     }
@@ -101,8 +98,7 @@ pub fn solve(
     writer.finish()?;
     let smoothed = match pipeline.take_smoother_log() {
         Some(log) => {
-            let track = SmoothedTrack::new(&log);
-            drop(log);
+            let track = SmoothedTrack::new(log);
             let mut w = CsvWriter::<SolutionRow>::create(&out.join(SMOOTHED_FILE))?;
             for s in &forward {
                 w.write(&solution_row(&track.apply(s)))?;

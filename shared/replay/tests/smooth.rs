@@ -83,10 +83,11 @@ fn smoothing_the_closed_loop_filter_uses_the_data_after_each_epoch() {
 #[test]
 fn the_paper_filter_is_smoothed_only_without_its_magnetometer_pi_aiding() {
     let mut cfg = NavConfig { filter: FilterKind::Paper, ..NavConfig::default() };
-    let why = strapnav_nav::smoother::unsmoothable(&cfg).unwrap();
+    let why = strapnav_nav::smoother::unsmoothable(&cfg, true).unwrap();
     assert!(why.contains("paper.kp"), "{why}");
+    assert_eq!(strapnav_nav::smoother::unsmoothable(&cfg, false), None, "no magnetometer data: no aiding");
     cfg.paper.kp = [0.0; 3];
     cfg.paper.ki = [0.0; 3];
-    assert_eq!(strapnav_nav::smoother::unsmoothable(&cfg), None);
+    assert_eq!(strapnav_nav::smoother::unsmoothable(&cfg, true), None);
     check(&cfg, 3);
 }

@@ -262,31 +262,19 @@ impl Ekf {
             return Ok(());
         }
         let estimated = aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron };
-        if mc.fuse_vector && self.cfg.filter == crate::config::FilterKind::Eskf {
+        let obs = if mc.fuse_vector && self.cfg.filter == crate::config::FilterKind::Eskf {
             let sigma_ut = field.b_ned_ut.xy().norm() * mc.heading_sigma_deg.to_radians();
-            let Some(obs) = aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, sigma_ut, estimated) else {
-                return Ok(());
-            };
-            let (f, r) = self.fuse(&obs, mc.gate_sigma);
-            self.stats.mag_fused += u64::from(f > 0);
-            self.stats.mag_rejected += u64::from(r > 0);
-            self.faults.mag_until_ns = (r > 0).then_some(m.t_ns + FAULT_FLAG_HOLD_NS);
-            self.emit(m.t_ns);
-            return Ok(());
-        }
-        let Some(obs) = aiding::mag::heading_obs(
-            &s.q_bn,
-            &m_cal,
-            &field.b_ned_ut,
-            self.declination(),
-            mc.heading_sigma_deg.to_radians(),
-            estimated,
-        ) else {
-            return Ok(());
+            aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, sigma_ut, estimated)
+        } else {
+            let sigma_rad = mc.heading_sigma_deg.to_radians();
+            aiding::mag::heading_obs(&s.q_bn, &m_cal, &field.b_ned_ut, self.declination(), sigma_rad, estimated)
+                .map(|o| vec![o])
         };
-        let (f, r) = self.fuse(&[obs], mc.gate_sigma);
-        self.stats.mag_fused += u64::from(f);
-        self.stats.mag_rejected += u64::from(r);
+        let Some(obs) = obs else { return Ok(()) };
+        // a reading counts once: fused if any of its observations was, rejected if any was
+        let (f, r) = self.fuse(&obs, mc.gate_sigma);
+        self.stats.mag_fused += u64::from(f > 0);
+        self.stats.mag_rejected += u64::from(r > 0);
         self.faults.mag_until_ns = (r > 0).then_some(m.t_ns + FAULT_FLAG_HOLD_NS);
         self.emit(m.t_ns);
         Ok(())

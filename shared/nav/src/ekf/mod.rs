@@ -148,7 +148,7 @@ fn configured_mount(cfg: &NavConfig) -> nalgebra::Rotation3<f64> {
 }
 
 /// The INS part of the error state as a correction.
-fn correction_of(x: &StateVec) -> InsCorrection {
+pub(crate) fn correction_of(x: &StateVec) -> InsCorrection {
     let b = |blk: Block| Vector3::new(x[blk.at(0)], x[blk.at(1)], x[blk.at(2)]);
     InsCorrection {
         d_pos_ned: b(POS),
@@ -160,7 +160,7 @@ fn correction_of(x: &StateVec) -> InsCorrection {
     }
 }
 
-fn subtract(x: &mut StateVec, c: &InsCorrection) {
+pub(crate) fn subtract(x: &mut StateVec, c: &InsCorrection) {
     for (blk, v) in [
         (POS, c.d_pos_ned),
         (VEL, c.d_vel_ned),
@@ -649,7 +649,7 @@ impl Ekf {
 
     /// Inject the filter-owned states, send the INS correction not yet sent, report 1-σ.
     fn emit(&mut self, t_ns: i64) {
-        let before = self.x;
+        let before = self.smoothing.is_some().then_some(self.x);
         for k in 0..3 {
             self.gm[k] += self.x[GM.at(k)];
             self.x[GM.at(k)] = 0.0;
@@ -672,7 +672,7 @@ impl Ekf {
             *b += self.x[BARO.start];
         }
         self.x[BARO.start] = 0.0;
-        if let Some(l) = self.smoothing.as_deref_mut() {
+        if let (Some(l), Some(before)) = (self.smoothing.as_deref_mut(), before) {
             l.neutral(&(self.x - before));
         }
 

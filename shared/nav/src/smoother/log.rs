@@ -4,7 +4,8 @@
 //! the offsets the published solution carried.
 
 use crate::ekf::sparse::Sparse;
-use crate::ekf::state::{ATT, Cov, N, POS, StateVec, VEL};
+use crate::ekf::state::{Cov, N, StateVec};
+use crate::ekf::{correction_of, subtract};
 use crate::messages::InsCorrection;
 
 /// The navigation part of a correction: position (m), velocity (m/s), attitude (rad), NED.
@@ -53,13 +54,7 @@ pub(crate) fn nav9(c: &InsCorrection) -> Nav9 {
 
 /// The navigation part of an error state as nine numbers.
 pub(crate) fn nav9_of_state(x: &StateVec) -> Nav9 {
-    let mut v = [0.0; 9];
-    for k in 0..3 {
-        v[k] = x[POS.at(k)];
-        v[3 + k] = x[VEL.at(k)];
-        v[6 + k] = x[ATT.at(k)];
-    }
-    v
+    nav9(&correction_of(x))
 }
 
 /// One prediction epoch of the forward filter.
@@ -141,13 +136,11 @@ impl SmootherLog {
     /// The strapdown applied `c` at `t_ns` (the estimate lost it, the nominal gained it).
     pub(crate) fn applied(&mut self, t_ns: i64, c: &InsCorrection) {
         if let Some(e) = self.open_epoch() {
-            let v = nav9(c);
-            for k in 0..3 {
-                e.neutral[POS.at(k)] -= v[k];
-                e.neutral[VEL.at(k)] -= v[3 + k];
-                e.neutral[ATT.at(k)] -= v[6 + k];
-            }
-            e.applied.push((t_ns, v));
+            // its navigation part (the sensor-error part is booked as the measurements' change)
+            let nav =
+                InsCorrection { d_pos_ned: c.d_pos_ned, d_vel_ned: c.d_vel_ned, d_att: c.d_att, ..Default::default() };
+            subtract(&mut e.neutral, &nav);
+            e.applied.push((t_ns, nav9(c)));
         }
     }
 

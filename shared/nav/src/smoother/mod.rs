@@ -40,14 +40,14 @@ pub fn expected_bytes(cfg: &NavConfig, duration_s: f64) -> f64 {
 }
 
 /// Why a run with `cfg` cannot be smoothed, if it cannot: the `paper` filter's magnetometer
-/// PI aiding and gyro output damping steer the strapdown outside the filter's model, which a
-/// backward pass cannot follow (see [`rts`]).
-pub fn unsmoothable(cfg: &NavConfig) -> Option<String> {
+/// PI aiding (when there are magnetometer data, `with_mag`) and gyro output damping steer the
+/// strapdown outside the filter's model, which a backward pass cannot follow (see [`rts`]).
+pub fn unsmoothable(cfg: &NavConfig, with_mag: bool) -> Option<String> {
     if cfg.filter != FilterKind::Paper {
         return None;
     }
     let p = &cfg.paper;
-    let pi = cfg.mag.enabled && p.kp.iter().chain(&p.ki).any(|g| *g != 0.0);
+    let pi = with_mag && cfg.mag.enabled && p.kp.iter().chain(&p.ki).any(|g| *g != 0.0);
     let why = match (pi, p.gyro_damping) {
         (false, false) => return None,
         (true, false) => "its magnetometer PI aiding (paper.kp, paper.ki)",
@@ -66,10 +66,10 @@ fn v3(a: &Nav9, from: usize) -> Vector3<f64> {
 
 impl SmoothedTrack {
     /// Run the backward pass over `log`.
-    pub fn new(log: &SmootherLog) -> Self {
-        let (epochs, mut stats) = rts::backward(log);
-        stats.bytes = log.bytes() as u64;
-        Self { epochs, offsets: log.offsets.clone(), stats }
+    pub fn new(mut log: SmootherLog) -> Self {
+        let bytes = log.bytes() as u64;
+        let (epochs, stats) = rts::backward(&mut log);
+        Self { epochs, offsets: log.offsets, stats: SmootherStats { bytes, ..stats } }
     }
 
     /// The smoothed row for the forward row `s`: unchanged where the filter did not run.

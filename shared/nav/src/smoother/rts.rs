@@ -83,8 +83,8 @@ fn sigma9(p: &Cov) -> Nav9 {
     v
 }
 
-/// Smooth the log's epochs, newest first.
-pub(crate) fn backward(log: &SmootherLog) -> (Vec<SmoothedEpoch>, SmootherStats) {
+/// Smooth the log's epochs, newest first (each epoch's applied corrections move to the result).
+pub(crate) fn backward(log: &mut SmootherLog) -> (Vec<SmoothedEpoch>, SmootherStats) {
     let n = log.epochs.len();
     let mut stats = SmootherStats { epochs: n as u64, ..Default::default() };
     let mut out = Vec::with_capacity(n);
@@ -106,12 +106,8 @@ pub(crate) fn backward(log: &SmootherLog) -> (Vec<SmoothedEpoch>, SmootherStats)
                 (e, ps) = (StateVec::zeros(), p_plus);
             }
         }
-        out.push(SmoothedEpoch {
-            t_ns: epoch.t_ns,
-            correction: nav9_of_state(&(x_plus + e)),
-            sigma: sigma9(&ps),
-            applied: epoch.applied.clone(),
-        });
+        let (t_ns, correction, sigma) = (epoch.t_ns, nav9_of_state(&(x_plus + e)), sigma9(&ps));
+        out.push(SmoothedEpoch { t_ns, correction, sigma, applied: std::mem::take(&mut log.epochs[k].applied) });
     }
     out.reverse();
     (out, stats)

@@ -565,12 +565,12 @@ impl Strapdown {
         }
     }
 
-    /// Apply an offset to the solution (paper profile: the estimate not fed back).
     /// The counters, with which channels were held.
     pub fn stats(&self) -> StrapdownStats {
         StrapdownStats { held_channels: self.imu_check.summary(), ..self.stats.clone() }
     }
 
+    /// Apply an offset to the solution (paper profile: the estimate not fed back).
     pub fn corrected(
         &self,
         s: &InsState,

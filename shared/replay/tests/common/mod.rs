@@ -104,7 +104,7 @@ pub fn solve_smoothed(
         forward.extend(p.take_solutions());
     }
     forward.extend(p.finish());
-    let track = strapnav_nav::smoother::SmoothedTrack::new(&p.take_smoother_log().unwrap());
+    let track = strapnav_nav::smoother::SmoothedTrack::new(p.take_smoother_log().unwrap());
     let smoothed = forward.iter().map(|s| track.apply(s)).collect();
     (forward, smoothed, track.stats)
 }

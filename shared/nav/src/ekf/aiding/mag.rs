@@ -31,6 +31,13 @@ pub fn undistort(m: &Vector3<f64>, s: &[f64; 2]) -> Vector3<f64> {
     soft_iron(s).try_inverse().map_or(*m, |inv| inv * m)
 }
 
+/// A reading within a factor of two of the Earth's field strength: anything further is not the
+/// Earth's field at all (a magnet, a wrong unit), whatever the fine disturbance test says.
+fn near_earth_field(m_cal: &Vector3<f64>, b_ned: &Vector3<f64>) -> bool {
+    let (b, m) = (b_ned.norm(), m_cal.norm());
+    (0.5 * b..=2.0 * b).contains(&m)
+}
+
 /// `m_cal`: calibrated measured flux with the nominal hard and soft iron estimates taken out
 /// (body, µT); `b_ned`: Earth field (µT); `declination` (rad). None when the horizontal field is
 /// too weak.
@@ -44,8 +51,7 @@ pub fn heading_obs(
 ) -> Option<ScalarObs> {
     let (roll, pitch, yaw) = q_bn.euler_angles();
     // no heading near the magnetic poles, nor from a reading far from the Earth's field
-    let (b, m) = (b_ned.norm(), m_cal.norm());
-    if b_ned.xy().norm() < 1.0 || m < 0.5 * b || m > 2.0 * b {
+    if b_ned.xy().norm() < 1.0 || !near_earth_field(m_cal, b_ned) {
         return None;
     }
     let measured = wrap_pi(heading(m_cal, roll, pitch) + declination - yaw);
@@ -93,8 +99,7 @@ pub fn vector_obs(
     sigma_ut: f64,
     estimated: Estimated,
 ) -> Option<Vec<ScalarObs>> {
-    let (b, m) = (b_ned.norm(), m_cal.norm());
-    if m < 0.5 * b || m > 2.0 * b {
+    if !near_earth_field(m_cal, b_ned) {
         return None;
     }
     let c_nb = q_bn.inverse().to_rotation_matrix().into_inner();
