@@ -136,10 +136,8 @@ impl SmootherLog {
     /// The strapdown applied `c` at `t_ns` (the estimate lost it, the nominal gained it).
     pub(crate) fn applied(&mut self, t_ns: i64, c: &InsCorrection) {
         if let Some(e) = self.open_epoch() {
-            // its navigation part (the sensor-error part is booked as the measurements' change)
-            let nav =
-                InsCorrection { d_pos_ned: c.d_pos_ned, d_vel_ned: c.d_vel_ned, d_att: c.d_att, ..Default::default() };
-            subtract(&mut e.neutral, &nav);
+            // all of it leaves the total alone: the strapdown takes the sensor-error part too
+            subtract(&mut e.neutral, c);
             e.applied.push((t_ns, nav9(c)));
         }
     }
