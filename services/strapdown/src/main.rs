@@ -57,14 +57,18 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
     );
 
     // fast: IMU sample t only once the filter is done through t − D (the gate)
-    let mut runner: Runner<Input> =
-        Runner::new(streams::COUNT).refill_every(REFILL_EVERY).gated(streams::IMU, spec.nav.correction_delay_ns());
+    let mut runner: Runner<Input> = Runner::new(streams::COUNT)
+        .refill_every(REFILL_EVERY)
+        .gated(&[streams::IMU, streams::GPS, streams::BARO, streams::MAG], spec.nav.correction_delay_ns());
     for (k, s) in Sensor::ALL.iter().enumerate() {
         if !spec.sources.contains_key(s) {
             runner.merger_mut().end(k);
         }
     }
     let mut stage = StrapdownStage::new(Strapdown::new(&spec.nav, spec.date), spec.nav.output.decimation);
+    if !spec.timing.fast {
+        stage = stage.taking_inputs_as_they_arrive();
+    }
     let fast = spec.timing.fast;
     // live, a restart goes on navigating from the last checkpoint (no second alignment)
     let mut checkpoints =
@@ -124,7 +128,8 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
             } else {
                 Order::Arrival
             };
-            let credit = |k| k != streams::IMU || out.have_room();
+            // every stream's input may give an epoch (the IMU's always, the others' in a gap)
+            let credit = |_| out.have_room();
             match runner.step(&mut stage, order, clock_ns(), credit, &mut epochs) {
                 Step::Handled { result: Err(e), .. } => {
                     refused += 1;

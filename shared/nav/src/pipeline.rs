@@ -142,7 +142,10 @@ impl Pipeline {
     pub fn new(cfg: &NavConfig, date: CivilDate) -> Result<Self, ConfigError> {
         cfg.validate()?;
         Ok(Self {
-            strapdown: Runner::new(strapdown_streams::COUNT).gated(strapdown_streams::IMU, cfg.correction_delay_ns()),
+            strapdown: Runner::new(strapdown_streams::COUNT).gated(
+                &[strapdown_streams::IMU, strapdown_streams::GPS, strapdown_streams::BARO, strapdown_streams::MAG],
+                cfg.correction_delay_ns(),
+            ),
             strapdown_stage: StrapdownStage::new(Strapdown::new(cfg, date), cfg.output.decimation),
             filter: Runner::new(filter_streams::COUNT),
             ekf: Ekf::new(cfg, date),

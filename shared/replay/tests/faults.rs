@@ -143,12 +143,33 @@ fn every_imu_channel_at_its_rail_is_held_and_flagged() {
 
 #[test]
 fn an_imu_gap_is_bridged_and_flagged() {
-    let o = compare(75, Faults::IMU, START..START + 60 * S, |inputs| {
-        inputs.retain(|i| !matches!(i, Input::Imu(s) if in_window(s.t_ns, START, 5.0)));
-    });
+    let drop_gap =
+        |inputs: &mut Vec<Input>| inputs.retain(|i| !matches!(i, Input::Imu(s) if in_window(s.t_ns, START, 5.0)));
+    let o = compare(75, Faults::IMU, START..START + 60 * S, drop_gap);
     report("IMU gap 5 s", &o);
-    assert!(o.flagged_after_s.is_some_and(|t| t <= 5.0 + 1.0));
-    assert!(o.faulty.0 <= 1.2 * o.clean.0 + 3.0);
+    // known at the first measurement after the IMU fell silent for half a second
+    assert!(o.flagged_after_s.is_some_and(|t| t <= 1.0));
+    assert_eq!(o.stats.strapdown.gaps, 1, "{:?}", o.stats.strapdown);
+    assert!(o.faulty.0 <= 1.2 * o.clean.0 + 0.5);
+
+    // the solution goes on through the gap (bridged to each measurement, which the filter
+    // fuses), flagged, its σ growing to cover what the guess costs
+    let run = simulate(&drive(), 75);
+    let mut inputs = run.inputs.clone();
+    drop_gap(&mut inputs);
+    let (sol, _) = solve_inputs(&inputs, &NavConfig::default(), run.scenario.scenario.date);
+    let gap: Vec<_> = sol.iter().filter(|x| in_window(x.t_ns, START + S / 2, 4.5)).collect();
+    let (mut worst_h, mut worst_yaw) = (0.0f64, 0.0f64);
+    for x in &gap {
+        assert!(x.faults.contains(Faults::IMU), "t {} not flagged", x.t_ns);
+        let (p, _, a) = errors(&run, x);
+        let (Some(sp), Some(sa)) = (x.std_pos_ned, x.std_roll_pitch_yaw()) else { panic!("no σ at {}", x.t_ns) };
+        worst_h = worst_h.max(p[0].hypot(p[1]) / sp[0].hypot(sp[1]));
+        worst_yaw = worst_yaw.max(a[2].abs() / sa[2]);
+    }
+    eprintln!("{} rows in the gap; worst error/σ horizontal {worst_h:.2}, yaw {worst_yaw:.2}", gap.len());
+    assert!(gap.len() >= 4, "{} rows in the gap (a GPS fix a second)", gap.len());
+    assert!(worst_h < 3.0 && worst_yaw < 3.0);
 }
 
 #[test]

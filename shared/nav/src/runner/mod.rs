@@ -73,7 +73,8 @@ pub enum Step {
 
 #[derive(Debug, Clone, Copy)]
 struct Gate {
-    stream: usize,
+    /// the gated streams, one bit each
+    streams: u64,
     delay_ns: i64,
     /// the feedback's progress: done through this time (ns)
     feedback_ns: i64,
@@ -122,9 +123,11 @@ impl<E> Runner<E> {
         self
     }
 
-    /// Replay: `stream`'s input at t waits for the feedback to reach t − `delay_ns`.
-    pub fn gated(mut self, stream: usize, delay_ns: i64) -> Self {
-        self.gate = Some(Gate { stream, delay_ns, feedback_ns: i64::MIN, announced_ns: i64::MIN });
+    /// Replay: the input at t of each of `streams` waits for the feedback to reach
+    /// t − `delay_ns`.
+    pub fn gated(mut self, streams: &[usize], delay_ns: i64) -> Self {
+        let streams = streams.iter().filter(|&&k| k < 64).fold(0u64, |m, &k| m | (1 << k));
+        self.gate = Some(Gate { streams, delay_ns, feedback_ns: i64::MIN, announced_ns: i64::MIN });
         self
     }
 
@@ -165,7 +168,8 @@ impl<E> Runner<E> {
                 None => None,
                 Some((t, k)) => {
                     if let Some(g) = &mut self.gate
-                        && g.stream == k
+                        && k < 64
+                        && g.streams & (1 << k) != 0
                         && g.feedback_ns < t.saturating_sub(g.delay_ns)
                     {
                         let announce = (g.announced_ns < t - 1 && self.merger.low_watermark() >= t).then(|| {
@@ -271,7 +275,7 @@ mod tests {
 
     #[test]
     fn the_gate_holds_a_stream_until_the_feedback_reaches_t_minus_d_and_announces_once() {
-        let mut r = Runner::new(2).gated(0, 5);
+        let mut r = Runner::new(2).gated(&[0], 5);
         r.merger_mut().push(0, 10, 0);
         r.merger_mut().push(1, 12, 0);
         let (out, w) = drain(&mut r, Order::Replay);

@@ -85,16 +85,42 @@ pub struct StrapdownStage {
     /// epochs before the first solution, and solutions published
     unpublished: u64,
     published: u64,
+    /// bridge a silent IMU to the aiding measurements (see [`Self::taking_inputs_as_they_arrive`])
+    bridge_silence: bool,
 }
 
 impl StrapdownStage {
     pub fn new(strapdown: Strapdown, decimation: u32) -> Self {
-        Self { strapdown, decimation, epochs: 0, unpublished: 0, published: 0 }
+        Self { strapdown, decimation, epochs: 0, unpublished: 0, published: 0, bridge_silence: true }
+    }
+
+    /// Live, inputs are taken as they arrive: a measurement may come before IMU samples older
+    /// than it that are still on their way, so a silent IMU is told from a late one only when
+    /// it returns (the gap is bridged then). In event-time order (replay, `--fast`) every IMU
+    /// sample before a measurement has come, and a silent IMU is bridged to each measurement.
+    pub fn taking_inputs_as_they_arrive(mut self) -> Self {
+        self.bridge_silence = false;
+        self
     }
 
     /// Accepted IMU samples so far.
     pub fn epochs(&self) -> u64 {
         self.epochs
+    }
+}
+
+impl StrapdownStage {
+    /// An aiding measurement at `t_ns` while the IMU is silent: the state bridged to it (see
+    /// [`Strapdown::bridge_to`]), so the filter can fuse the measurement, and its row.
+    fn bridge(&mut self, t_ns: i64, out: &mut Vec<Epoch>) {
+        if !self.bridge_silence {
+            return;
+        }
+        if let Some(state) = self.strapdown.bridge_to(t_ns) {
+            let solution = solution_for(&self.strapdown, &state);
+            self.published += u64::from(solution.is_some());
+            out.push(Epoch { state, solution, first_after: None });
+        }
     }
 }
 
@@ -121,9 +147,9 @@ impl Stage for StrapdownStage {
                 out.push(Epoch { state, solution, first_after });
                 Ok(())
             }
-            Input::Gps(f) => self.strapdown.on_gps(&f),
-            Input::Baro(b) => self.strapdown.on_baro(&b),
-            Input::Mag(m) => self.strapdown.on_mag(&m),
+            Input::Gps(f) => self.strapdown.on_gps(&f).map(|()| self.bridge(f.t_ns, out)),
+            Input::Baro(b) => self.strapdown.on_baro(&b).map(|()| self.bridge(b.t_ns, out)),
+            Input::Mag(m) => self.strapdown.on_mag(&m).map(|()| self.bridge(m.t_ns, out)),
         }
     }
 }

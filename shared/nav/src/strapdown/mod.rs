@@ -87,6 +87,12 @@ pub const MAX_BRIDGE_S: f64 = 2.0;
 /// rest is only counted.
 pub const MAX_COAST_S: f64 = 30.0;
 
+/// An IMU silent this long when another sensor's measurement comes is bridged to it (ns): the
+/// filter compares a measurement with an INS state at most this far away
+/// ([`crate::ekf::MAX_MEASUREMENT_AGE_NS`]), and live, an IMU this far behind the other
+/// sensors is not merely a queue that lags.
+pub const SILENCE_BRIDGED_NS: i64 = crate::ekf::MAX_MEASUREMENT_AGE_NS;
+
 /// How long after its last held or missing sample the IMU stays flagged (ns): what was held
 /// is in the solution until the filter has corrected it.
 pub const IMU_FLAG_HOLD_NS: i64 = 1_000_000_000;
@@ -131,6 +137,8 @@ pub struct Strapdown {
     accel_bias: Vector3<f64>,
     gyro_scale: Vector3<f64>,
     last_t_ns: Option<i64>,
+    /// While a gap is being bridged: the time of the last sample that came (ns)
+    gap_from_ns: Option<i64>,
     first_t_ns: Option<i64>,
     nominal_dt: f64,
     detector: StationaryDetector,
@@ -198,6 +206,7 @@ impl Strapdown {
             accel_bias: Vector3::zeros(),
             gyro_scale: Vector3::zeros(),
             last_t_ns: None,
+            gap_from_ns: None,
             first_t_ns: None,
             nominal_dt: 1.0 / c.rate_hz,
             detector: StationaryDetector::new(Thresholds {
@@ -358,13 +367,13 @@ impl Strapdown {
             Some(prev) => crate::time::dt_s(prev, s.t_ns),
         };
         if dt > self.cfg.imu.max_gap_s {
-            self.stats.gaps += 1;
-            self.imu_flagged_until_ns = Some(s.t_ns + IMU_FLAG_HOLD_NS);
+            self.open_gap(s.t_ns);
             // the samples that never came: the last one held (the vehicle goes on moving), then
             // this one over the nominal interval
             self.bridge(dt - self.nominal_dt, s.t_ns);
             dt = self.nominal_dt;
         }
+        self.gap_from_ns = None;
         self.last_t_ns = Some(s.t_ns);
         let first = *self.first_t_ns.get_or_insert(s.t_ns);
         self.stats.imu_samples += 1;
@@ -428,20 +437,61 @@ impl Strapdown {
         Ok(self.state(t_ns))
     }
 
+    /// A gap is found at `t_ns` (once per gap, however many pieces bridge it): counted, and
+    /// the IMU flagged.
+    fn open_gap(&mut self, t_ns: i64) {
+        if self.gap_from_ns.is_none() {
+            self.stats.gaps += 1;
+            self.gap_from_ns = self.last_t_ns;
+        }
+        self.imu_flagged_until_ns = Some(t_ns + IMU_FLAG_HOLD_NS);
+    }
+
+    /// Another sensor's input at `t_ns` while the IMU is silent. Inputs come in event-time
+    /// order (IMU first at equal time), so every IMU sample before `t_ns` has come: a silence
+    /// longer than [`SILENCE_BRIDGED_NS`] is a gap, known now rather than when the IMU
+    /// returns. It is bridged to `t_ns` (see [`Self::bridge`]) and the state there returned,
+    /// flagged, so the filter can fuse the measurement and the solution goes on, flagged,
+    /// through the gap. None when the IMU is not silent, before navigation, or past
+    /// [`MAX_COAST_S`].
+    pub fn bridge_to(&mut self, t_ns: i64) -> Option<InsState> {
+        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        let prev = self.last_t_ns?;
+        let silent_s = crate::time::dt_s(prev, t_ns);
+        let coasting_s = crate::time::dt_s(self.gap_from_ns.unwrap_or(prev), t_ns);
+        if !mechanizing || t_ns - prev <= SILENCE_BRIDGED_NS || coasting_s > MAX_COAST_S {
+            return None;
+        }
+        self.open_gap(t_ns);
+        self.bridge(silent_s, t_ns);
+        self.last_t_ns = Some(t_ns);
+        self.last_dt = silent_s;
+        // held values say nothing about standing still
+        self.stationary = false;
+        self.apply_due_outputs(t_ns);
+        Some(self.state(t_ns))
+    }
+
     /// Mechanize `missing_s` of IMU samples that never arrived (a gap) as a car moves when
     /// nothing is known: constant speed, level attitude kept, and the turn it was in (its rate
-    /// about the vertical, held up to [`MAX_BRIDGE_S`], then straight), in steps of the nominal
-    /// interval, up to [`MAX_COAST_S`]; beyond that only counted. The time goes into the next
-    /// state's `held_s`, so the filter's covariance grows by what the guess may cost.
+    /// about the vertical, held up to [`MAX_BRIDGE_S`] into the gap, then straight), in steps
+    /// of the nominal interval, up to [`MAX_COAST_S`] into the gap; beyond that only counted.
+    /// The time goes into the next state's `held_s`, so the filter's covariance grows by what
+    /// the guess may cost.
     fn bridge(&mut self, missing_s: f64, t_ns: i64) {
         let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
         if !mechanizing || missing_s.is_nan() || missing_s <= 0.0 {
             return;
         }
+        // how far into the gap its earlier pieces went
+        let before_s = match (self.gap_from_ns, self.last_t_ns) {
+            (Some(from), Some(last)) => crate::time::dt_s(from, last).max(0.0),
+            _ => 0.0,
+        };
         let Some(m) = &self.mech else { return };
         let turn_rate = (m.state.q_bn * self.last_w_b).z;
-        let turning = missing_s.min(MAX_BRIDGE_S);
-        let straight = (missing_s - turning).min(MAX_COAST_S - turning).max(0.0);
+        let turning = missing_s.min((MAX_BRIDGE_S - before_s).max(0.0));
+        let straight = (missing_s - turning).min(MAX_COAST_S - before_s - turning).max(0.0);
         for (span, rate) in [(turning, turn_rate), (straight, 0.0)] {
             if span > 0.0 {
                 self.mechanize_held(span, t_ns, |m: &Mechanization| {
