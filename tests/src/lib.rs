@@ -48,9 +48,53 @@ pub fn nav_listener() -> PathBuf {
     bins().join("examples").join("nav_listener")
 }
 
-/// A fresh output folder for `tag` (removed first).
+/// Where the tests' output folders go, one per tag and test process (`TAG-PID`).
+fn tests_root() -> PathBuf {
+    std::env::temp_dir().join("strapnav-tests")
+}
+
+/// Set to keep a test process's output folders for inspection (a failure names its folder).
+pub const KEEP_OUTPUT_ENV: &str = "STRAPNAV_KEEP_TEST_OUTPUT";
+
+/// The folders this process made: removed when it exits (every test has stopped its runs by
+/// then), unless [`KEEP_OUTPUT_ENV`] is set.
+extern "C" fn remove_own_output() {
+    if std::env::var_os(KEEP_OUTPUT_ENV).is_some() {
+        return;
+    }
+    let suffix = format!("-{}", std::process::id());
+    for e in std::fs::read_dir(tests_root()).into_iter().flatten().flatten() {
+        if e.file_name().to_string_lossy().ends_with(&suffix) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+/// Once per test process: remove what test processes no longer alive left (one killed, or
+/// run with [`KEEP_OUTPUT_ENV`]), and remove our own folders when we exit.
+fn clean_up_output_once() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        for e in std::fs::read_dir(tests_root()).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let pid = name.rsplit('-').next().and_then(|p| p.parse::<u32>().ok());
+            let alive = pid.is_some_and(|p| Path::new(&format!("/proc/{p}")).exists());
+            if pid.is_some() && !alive && std::env::var_os(KEEP_OUTPUT_ENV).is_none() {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+        // SAFETY: atexit(3) registers a function without arguments that only removes files
+        unsafe {
+            libc::atexit(remove_own_output);
+        }
+    });
+}
+
+/// A fresh output folder for `tag` (removed first; removed again when the test process exits,
+/// see [`KEEP_OUTPUT_ENV`]).
 pub fn out_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join("strapnav-tests").join(format!("{tag}-{}", std::process::id()));
+    clean_up_output_once();
+    let d = tests_root().join(format!("{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temporary folder"); // ok: test set-up
     d
