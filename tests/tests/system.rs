@@ -113,6 +113,33 @@ fn replay_is_deterministic_under_load_and_equals_solve() {
     let s = strapnav_cmd(&["solve", &data, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
     assert!(s.status.success(), "solve failed: {}", s.stderr);
     assert_same_file(&a.join("solution.csv"), &solved.join("solution.csv"));
+
+    // with a 3 s IMU gap while driving, bridged to the measurements inside it: the processes,
+    // each on its own schedule, still compute what `solve` does
+    let gapped = out_dir("replay-gap-data");
+    for f in std::fs::read_dir(drive_dataset()).expect("dataset") {
+        let p = f.expect("entry").path();
+        std::fs::copy(&p, gapped.join(p.file_name().expect("name"))).expect("copy");
+    }
+    let imu = std::fs::read_to_string(drive_dataset().join("imu.csv")).expect("imu.csv");
+    let t = |l: &str| l.split(',').next().and_then(|v| v.parse::<f64>().ok());
+    let t0 = imu.lines().find_map(t).expect("an IMU row");
+    let (kept, dropped): (Vec<&str>, Vec<&str>) =
+        imu.lines().partition(|l| !t(l).is_some_and(|t| (t0 + 120.0..t0 + 123.0).contains(&t)));
+    assert!(dropped.len() > 200, "{} IMU rows dropped", dropped.len());
+    std::fs::write(gapped.join("imu.csv"), kept.join("\n") + "\n").expect("write imu.csv");
+    let gapped_s = gapped.display().to_string();
+    let args = ["--dataset", gapped_s.as_str(), "--fast", "--set", nav.as_str()];
+    let (g, pg, done) = Run::complete("replay-gap", "launch/replay.toml", &args);
+    assert!(done.status.success(), "run failed: {}", done.stderr);
+    assert_clean(&g, &pg);
+    let solved = out_dir("replay-gap-solve");
+    let s = strapnav_cmd(&["solve", &gapped_s, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
+    assert!(s.status.success(), "solve failed: {}", s.stderr);
+    assert_same_file(&g.join("solution.csv"), &solved.join("solution.csv"));
+    let rows = std::fs::read_to_string(solved.join("solution.csv")).expect("solution.csv");
+    let in_gap = rows.lines().filter(|l| t(l).is_some_and(|t| (t0 + 120.5..t0 + 123.0).contains(&t))).count();
+    assert!(in_gap >= 2, "{in_gap} rows inside the gap: {}", s.stderr);
 }
 
 #[test]
