@@ -105,7 +105,7 @@ pub fn solve(
         let bytes = strapnav_nav::smoother::expected_bytes(&cfg, total as f64 / cfg.imu.rate_hz);
         if bytes > SMOOTHING_NOTED_BYTES {
             eprintln!(
-                "strapnav: note: smoothing {:.1} h of data holds about {:.1} GB in memory (about 11 KB per \
+                "strapnav: note: smoothing {:.1} h of data holds about {:.1} GB in memory (about 12 KB per \
                  filter epoch, one every ekf.predict_interval_s = {} s)",
                 total as f64 / cfg.imu.rate_hz / 3600.0,
                 bytes / 1e9,
@@ -164,9 +164,11 @@ pub fn solve(
     );
     let [mr, mp, my] = e.mounting_deg;
     say!(
-        "estimated: GPS stamps {:+.3} s from the IMU's clock (gps.time_offset_sigma_s), IMU mounting roll/pitch/yaw \
-         {mr:.1}/{mp:.1}/{my:.1}° from the vehicle (nhc.mounting_sigma_deg)",
-        e.gps_time_offset_s
+        "estimated: GPS stamps {:+.3} s from the IMU's clock (gps.time_offset_sigma_s), GPS velocity {:+.3} s behind \
+         its position (gps.velocity_latency_sigma_s), IMU mounting roll/pitch/yaw {mr:.1}/{mp:.1}/{my:.1}° from the \
+         vehicle (nhc.mounting_sigma_deg)",
+        e.gps_time_offset_s,
+        e.gps_velocity_latency_s
     );
     if let Some(line) = faults_line(s) {
         say!("{line}");

@@ -404,8 +404,8 @@ fn a_receivers_velocity_latency_configured_is_taken_out() {
             other => *other,
         })
         .collect();
-    let vel_rms = |cfg: &NavConfig| {
-        let (out, _) = solve_inputs(&late, cfg, s.scenario.date);
+    let vel_rms_and_lag = |cfg: &NavConfig| {
+        let (out, stats) = solve_inputs(&late, cfg, s.scenario.date);
         let e: Vec<f64> = out
             .iter()
             .filter(|r| r.mode == Mode::Nav)
@@ -414,22 +414,25 @@ fn a_receivers_velocity_latency_configured_is_taken_out() {
                 v[0].hypot(v[1])
             })
             .collect();
-        (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+        ((e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt(), stats.ekf.gps_velocity_latency_s)
     };
-    // with the stamps trusted (no time-offset state), then configured
+    let vel_rms = |cfg: &NavConfig| vel_rms_and_lag(cfg).0;
+    // with the stamps trusted and the lag not estimated, then configured
     let mut cfg = NavConfig::default();
     cfg.gps.time_offset_sigma_s = 0.0;
+    cfg.gps.velocity_latency_sigma_s = 0.0;
     let ignored = vel_rms(&cfg);
     cfg.gps.velocity_latency_s = lag_s;
     let taken_out = vel_rms(&cfg);
-    // at the defaults the time-offset state takes up part of it
-    let defaults = vel_rms(&NavConfig::default());
+    // at the defaults the lag is estimated (a filter state)
+    let (defaults, estimated) = vel_rms_and_lag(&NavConfig::default());
     println!(
         "horizontal velocity RMS with GPS: latency ignored {ignored:.4} m/s, configured {taken_out:.4} m/s, \
-         at the defaults {defaults:.4} m/s"
+         at the defaults {defaults:.4} m/s (lag estimated {estimated:.3} s)"
     );
     assert!(taken_out < 0.9 * ignored, "{taken_out:.4} vs {ignored:.4} m/s");
     assert!(defaults < 0.9 * ignored, "{defaults:.4} vs {ignored:.4} m/s");
+    assert!((estimated - lag_s).abs() < 0.04, "lag estimated {estimated:.3} s, simulated {lag_s} s");
 }
 
 #[test]

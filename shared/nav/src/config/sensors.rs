@@ -90,6 +90,9 @@ pub struct GpsConfig {
     /// (Doppler, filtered) lags their position (a recorded u-blox: 0.13 s). The filter compares
     /// it with the INS velocity of that earlier time.
     pub velocity_latency_s: f64,
+    /// Estimate how much more the fix's velocity lags (a filter state with this 1-σ, s; 0: the
+    /// lag is `velocity_latency_s`). What `velocity_latency_s` does not take out.
+    pub velocity_latency_sigma_s: f64,
     /// Fuse GPS height while navigating. Receivers' height errors wander for minutes; fused
     /// while parked (the alignment) they anchor the barometer's height reference, fused while
     /// driving their running mean would become relative height error (default off: the
@@ -208,6 +211,7 @@ impl Default for GpsConfig {
             time_offset_sigma_s: 0.2,
             use_velocity: true,
             velocity_latency_s: 0.0,
+            velocity_latency_sigma_s: 0.1,
             height_while_navigating: false,
         }
     }

@@ -67,6 +67,12 @@ impl NavConfig {
         if !(0.0..=10.0).contains(&self.nhc.mounting_sigma_deg) {
             return bad(format!("nhc.mounting_sigma_deg = {} must be in [0, 10]°", self.nhc.mounting_sigma_deg));
         }
+        if !(0.0..=1.0).contains(&self.gps.velocity_latency_sigma_s) {
+            return bad(format!(
+                "gps.velocity_latency_sigma_s = {} must be in [0, 1] s",
+                self.gps.velocity_latency_sigma_s
+            ));
+        }
         if !(0.0..=1.0).contains(&self.gps.velocity_latency_s) {
             return bad(format!("gps.velocity_latency_s = {} must be in [0, 1] s", self.gps.velocity_latency_s));
         }

@@ -32,6 +32,9 @@ pub struct Checkpoint {
     /// The GPS time offset estimate (s).
     #[serde(default)]
     pub time_offset_s: f64,
+    /// The GPS velocity's lag estimate beyond the configured (s).
+    #[serde(default)]
+    pub velocity_lag_s: f64,
     pub baro_bias_m: Option<f64>,
     pub last_gps_ns: Option<i64>,
     pub last_mag_ns: Option<i64>,
@@ -72,6 +75,7 @@ impl Ekf {
                 [r, p, y]
             },
             time_offset_s: self.time_offset_s,
+            velocity_lag_s: self.velocity_lag_s,
             baro_bias_m: self.baro_bias,
             last_gps_ns: self.last_gps_ns,
             last_mag_ns: self.last_mag_ns,
@@ -108,6 +112,7 @@ impl Ekf {
         let [r, p, y] = c.mount_rpy_rad;
         self.mount = nalgebra::Rotation3::from_euler_angles(r, p, y);
         self.time_offset_s = c.time_offset_s;
+        self.velocity_lag_s = c.velocity_lag_s;
         self.baro_bias = c.baro_bias_m;
         self.last_gps_ns = c.last_gps_ns;
         self.last_mag_ns = c.last_mag_ns;

@@ -10,7 +10,7 @@ use super::{
 use crate::messages::{Faults, InsPhase, InsState};
 use crate::types::{BaroSample, GpsFix, InputError, MagSample};
 use nalgebra::Vector3;
-use state::TOFF;
+use state::{TOFF, VLAT};
 
 use strapnav_earth::atmosphere::altitude_from_pressure;
 use strapnav_earth::earth_rate_ned;
@@ -116,8 +116,9 @@ impl Ekf {
         let lever_v = c_bn * self.last_mean_w_b.cross(&Vector3::from(g.lever_arm_m));
         // the INS velocity at the time the fix's velocity is of (its latency before the fix),
         // from the state's acceleration (specific force plus gravity, NED)
-        let v_ins = if g.velocity_latency_s > 0.0 || tau != 0.0 {
-            let back_s = crate::time::dt_s(fix.t_ns, s.t_ns) + g.velocity_latency_s + tau;
+        let lag = g.velocity_latency_s + self.velocity_lag_s;
+        let v_ins = if lag != 0.0 || tau != 0.0 {
+            let back_s = crate::time::dt_s(fix.t_ns, s.t_ns) + lag + tau;
             s.vel_ned - accel_ned * back_s
         } else {
             s.vel_ned
@@ -125,8 +126,10 @@ impl Ekf {
         let frozen = self.velocity_frozen(fix);
         let vel_obs = fix.vel_ned_m_s.filter(|_| g.use_velocity && !frozen).map(|v| {
             let mut obs = aiding::gps::velocity(&(v - (v_ins + lever_v)), &lever_v, sacc);
+            // a later offset or a longer lag: the velocity of an earlier INS state
             for (k, o) in obs.iter_mut().enumerate() {
                 o.h.push((TOFF.start, -accel_ned[k]));
+                o.h.push((VLAT.start, -accel_ned[k]));
             }
             obs
         });

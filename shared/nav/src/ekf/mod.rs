@@ -29,7 +29,7 @@ use crate::mag_aiding::MagCalibration;
 use crate::messages::{EkfOutput, Faults, HeadingSource, InsCorrection, InsPhase, InsState};
 use model::{LoopGains, ModelInputs};
 use nalgebra::Vector3;
-use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, MOUNT, POS, SG, SOFT, StateVec, TOFF, VEL};
+use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, MOUNT, POS, SG, SOFT, StateVec, TOFF, VEL, VLAT};
 use std::collections::VecDeque;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
@@ -96,6 +96,8 @@ pub struct EkfStats {
     /// the GPS stamps its fixes) and of the IMU mounting (roll, pitch, yaw from the vehicle,
     /// deg)
     pub gps_time_offset_s: f64,
+    /// estimated lag of the GPS velocity behind its position, beyond `gps.velocity_latency_s` (s)
+    pub gps_velocity_latency_s: f64,
     pub mounting_deg: [f64; 3],
 }
 
@@ -208,6 +210,8 @@ pub struct Ekf {
     mount: nalgebra::Rotation3<f64>,
     /// estimated GPS time offset (s, see [`TOFF`])
     time_offset_s: f64,
+    /// the GPS velocity's estimated lag behind its position, beyond the configured (s)
+    velocity_lag_s: f64,
     mag_cal: MagCalibration,
     baro_bias: Option<f64>,
     field: Option<MagneticField>,
@@ -261,6 +265,7 @@ impl Ekf {
             mag_soft: [0.0; 2],
             mount: configured_mount(cfg),
             time_offset_s: 0.0,
+            velocity_lag_s: 0.0,
             mag_cal: MagCalibration::from_config(cfg.mag.hard_iron_ut, cfg.mag.soft_iron),
             baro_bias: None,
             field: None,
@@ -280,7 +285,7 @@ impl Ekf {
         }
     }
 
-    /// Record every epoch for a smoother from now on (offline: it keeps ~11 KB per epoch).
+    /// Record every epoch for a smoother from now on (offline: it keeps ~12 KB per epoch).
     pub fn record_for_smoothing(&mut self) {
         self.smoothing.get_or_insert_with(Box::default);
     }
@@ -421,6 +426,9 @@ impl Ekf {
         }
         if c.filter == FilterKind::Eskf {
             set(&mut d, TOFF, [c.gps.time_offset_sigma_s; 3]);
+            if c.gps.use_velocity {
+                set(&mut d, VLAT, [c.gps.velocity_latency_sigma_s; 3]);
+            }
         }
         // the height reference came from the GPS heights averaged over the coarse alignment,
         // whose error is the receiver's vertical error: that is the baro bias's uncertainty
@@ -438,6 +446,7 @@ impl Ekf {
         self.mag_soft = [0.0; 2];
         self.mount = configured_mount(c);
         self.time_offset_s = 0.0;
+        self.velocity_lag_s = 0.0;
         self.baro_bias = s.baro_reference_m.map(|b| b - s.pos.h_m);
         if self.field.is_none() {
             self.field = magnetic_field(&s.pos, self.date).ok();
@@ -662,6 +671,8 @@ impl Ekf {
         }
         self.time_offset_s += self.x[TOFF.start];
         self.x[TOFF.start] = 0.0;
+        self.velocity_lag_s += self.x[VLAT.start];
+        self.x[VLAT.start] = 0.0;
         let d_mount = Vector3::new(0.0, self.x[MOUNT.at(0)], self.x[MOUNT.at(1)]);
         if d_mount != Vector3::zeros() {
             self.mount *= nalgebra::Rotation3::new(d_mount);
@@ -722,6 +733,7 @@ impl Ekf {
         let std_pos = sd(POS);
         let (fused, rejected) = std::mem::take(&mut self.epoch_flags);
         self.stats.gps_time_offset_s = self.time_offset_s;
+        self.stats.gps_velocity_latency_s = self.velocity_lag_s;
         self.stats.mounting_deg = {
             let (r, p, y) = self.mount.euler_angles();
             [r, p, y].map(f64::to_degrees)

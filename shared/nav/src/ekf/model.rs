@@ -2,8 +2,8 @@
 //! (eq. 15), and the discrete process noise from the sensor specifications.
 
 use super::sparse::Sparse;
-use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, MOUNT, POS, SG, SOFT, TOFF, VEL};
-use crate::config::NavConfig;
+use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, MOUNT, POS, SG, SOFT, TOFF, VEL, VLAT};
+use crate::config::{FilterKind, NavConfig};
 use nalgebra::{Matrix3, Vector3};
 use strapnav_earth::gravity::normal_gravity_dh;
 use strapnav_earth::{OMEGA_IE, earth_rate_ned, radii, transport_rate_ned};
@@ -160,6 +160,10 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
         q[(MOUNT.at(k), MOUNT.at(k))] = MOUNTING_WALK_RAD2_PER_S * dt;
     }
     q[(TOFF.start, TOFF.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;
+    // (estimated only by the closed-loop filter, and only when asked for: else it stays 0)
+    if cfg.filter == FilterKind::Eskf && cfg.gps.use_velocity && cfg.gps.velocity_latency_sigma_s > 0.0 {
+        q[(VLAT.start, VLAT.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;
+    }
     q[(BARO.start, BARO.start)] = cfg.baro.bias_walk_m_sqrt_s.powi(2) * dt;
     // the paper's vertical loop feeds baro noise into height and vD
     if loops.c1 != 0.0 || loops.c2 != 0.0 {

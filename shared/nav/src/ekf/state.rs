@@ -51,11 +51,15 @@ pub const MOUNT: Block = Block { start: 27, len: 2 };
 /// GPS time offset (s): how much later than the IMU's clock the GPS stamps its fixes (a
 /// logger's delay on either side): the fix stamped t is of the INS state at t − offset.
 pub const TOFF: Block = Block { start: 29, len: 1 };
+/// GPS velocity latency (s): how much older a fix's velocity is than its position (receivers
+/// filter their Doppler velocity), beyond `gps.velocity_latency_s`: its velocity is of the
+/// INS state at t − offset − latency.
+pub const VLAT: Block = Block { start: 30, len: 1 };
 /// Number of states.
-pub const N: usize = 30;
+pub const N: usize = 31;
 
 /// All blocks with their names (for messages and tests).
-pub const BLOCKS: [(&str, Block); 12] = [
+pub const BLOCKS: [(&str, Block); 13] = [
     ("pos", POS),
     ("vel", VEL),
     ("att", ATT),
@@ -68,6 +72,7 @@ pub const BLOCKS: [(&str, Block); 12] = [
     ("soft", SOFT),
     ("mount", MOUNT),
     ("toff", TOFF),
+    ("vlat", VLAT),
 ];
 
 pub type StateVec = SVector<f64, N>;

@@ -4,8 +4,8 @@
 //! [`SmoothedTrack::apply`] turns each forward solution row into the smoothed one: every
 //! epoch then knows the measurements after it too, so an outage is bridged from both ends.
 //!
-//! Memory: about 11 KB per prediction epoch (`ekf.predict_interval_s`, 0.1 s by default),
-//! some 400 MB per hour of data (the solve's summary line says what it took).
+//! Memory: about 12 KB per prediction epoch (`ekf.predict_interval_s`, 0.1 s by default),
+//! some 430 MB per hour of data (the solve's summary line says what it took).
 
 mod log;
 mod rts;
@@ -28,9 +28,9 @@ pub struct SmoothedTrack {
     pub stats: SmootherStats,
 }
 
-/// What the forward record takes per prediction epoch (bytes, measured: 101 MB for the 8 900
+/// What the forward record takes per prediction epoch (bytes, measured: 106 MB for the 8 900
 /// epochs of the paper drive).
-pub const BYTES_PER_EPOCH: f64 = 11_400.0;
+pub const BYTES_PER_EPOCH: f64 = 11_900.0;
 
 /// About how much memory smoothing `duration_s` of data with `cfg` will hold (bytes): an
 /// epoch per `ekf.predict_interval_s`, at most one per IMU sample.
@@ -115,7 +115,7 @@ mod tests {
     fn the_expected_memory_counts_an_epoch_per_prediction_and_never_more_than_per_sample() {
         let mut cfg = NavConfig::default();
         let paper = expected_bytes(&cfg, 890.0);
-        assert!((paper - 101e6).abs() < 2e6, "{paper}");
+        assert!((paper - 106e6).abs() < 2e6, "{paper}");
         cfg.ekf.predict_interval_s = 0.001;
         assert!((expected_bytes(&cfg, 890.0) / paper - 10.0).abs() < 1e-9, "at most one per 100 Hz sample");
     }
