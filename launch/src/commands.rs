@@ -170,6 +170,9 @@ pub fn solve(
         e.gps_time_offset_s,
         e.gps_velocity_latency_s
     );
+    if let Some(line) = clock_note(e.gps_time_offset_s) {
+        say!("strapnav: note: {line}");
+    }
     if let Some(line) = faults_line(s) {
         say!("{line}");
     }
@@ -221,6 +224,31 @@ pub fn import(format: &str, src: &Path, out: &Path, imu_axes: Option<&str>) -> R
 }
 
 /// What the fault detection saw, when it saw anything: rows flagged per input and why.
+/// From this estimated offset between the GPS stamps and the IMU's clock on (s), `solve` says
+/// which latency to configure: the solution is on the IMU's clock, and at 15 m/s 0.05 s is
+/// 0.75 m along the track against anything on the GPS's.
+const CLOCK_OFFSET_NOTED_S: f64 = 0.05;
+
+/// What to configure for an estimated GPS time offset (s, + = the GPS stamps later than the
+/// IMU's clock), when it is large enough to matter.
+fn clock_note(offset_s: f64) -> Option<String> {
+    if !(offset_s.abs() >= CLOCK_OFFSET_NOTED_S) {
+        return None;
+    }
+    let d = offset_s.abs();
+    Some(if offset_s < 0.0 {
+        format!(
+            "the GPS stamps are {d:.3} s earlier than the IMU's clock (estimated), and the solution is on the IMU's: if \
+             the IMU's stamps are late (a logger's delay), raise `imu.latency_s` by {d:.3} s to put it on the GPS's"
+        )
+    } else {
+        format!(
+            "the GPS stamps are {d:.3} s later than the IMU's clock (estimated): if they are late (a receiver's or a \
+             logger's delay), raise `gps.latency_s` by {d:.3} s"
+        )
+    })
+}
+
 fn faults_line(s: &strapnav_nav::PipelineStats) -> Option<String> {
     let (d, e) = (&s.strapdown, &s.ekf);
     let held = if d.held_channels.is_empty() {
@@ -317,5 +345,20 @@ pub fn topics(run: &Path, window_s: f64) -> Result<Option<i32>> {
             Ok(None)
         }
         None => Ok(Some(strapnav_bus::termination_signal().unwrap_or(libc::SIGTERM))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clock_offset_worth_saying_names_the_latency_to_raise() {
+        assert_eq!(clock_note(0.02), None);
+        assert_eq!(clock_note(f64::NAN), None);
+        let late_imu = clock_note(-0.134).unwrap_or_default();
+        assert!(late_imu.contains("raise `imu.latency_s` by 0.134 s"), "{late_imu}");
+        let late_gps = clock_note(0.2).unwrap_or_default();
+        assert!(late_gps.contains("raise `gps.latency_s` by 0.200 s"), "{late_gps}");
     }
 }
