@@ -223,7 +223,6 @@ pub fn import(format: &str, src: &Path, out: &Path, imu_axes: Option<&str>) -> R
     Ok(())
 }
 
-/// What the fault detection saw, when it saw anything: rows flagged per input and why.
 /// From this estimated offset between the GPS stamps and the IMU's clock on (s), `solve` says
 /// which latency to configure: the solution is on the IMU's clock, and at 15 m/s 0.05 s is
 /// 0.75 m along the track against anything on the GPS's.
@@ -232,7 +231,7 @@ const CLOCK_OFFSET_NOTED_S: f64 = 0.05;
 /// What to configure for an estimated GPS time offset (s, + = the GPS stamps later than the
 /// IMU's clock), when it is large enough to matter.
 fn clock_note(offset_s: f64) -> Option<String> {
-    if !(offset_s.abs() >= CLOCK_OFFSET_NOTED_S) {
+    if offset_s.is_nan() || offset_s.abs() < CLOCK_OFFSET_NOTED_S {
         return None;
     }
     let d = offset_s.abs();
@@ -249,6 +248,7 @@ fn clock_note(offset_s: f64) -> Option<String> {
     })
 }
 
+/// What the fault detection saw, when it saw anything: rows flagged per input and why.
 fn faults_line(s: &strapnav_nav::PipelineStats) -> Option<String> {
     let (d, e) = (&s.strapdown, &s.ekf);
     let held = if d.held_channels.is_empty() {

@@ -78,7 +78,12 @@ fn clean_up_output_once() {
         for e in std::fs::read_dir(tests_root()).into_iter().flatten().flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             let pid = name.rsplit('-').next().and_then(|p| p.parse::<u32>().ok());
-            let alive = pid.is_some_and(|p| Path::new(&format!("/proc/{p}")).exists());
+            // kill(2) with signal 0 asks only whether the process exists (EPERM: it does)
+            let alive = pid.and_then(|p| i32::try_from(p).ok()).is_some_and(|p| {
+                // SAFETY: signal 0 sends nothing
+                let exists = unsafe { libc::kill(p, 0) } == 0;
+                exists || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+            });
             if pid.is_some() && !alive && std::env::var_os(KEEP_OUTPUT_ENV).is_none() {
                 let _ = std::fs::remove_dir_all(e.path());
             }

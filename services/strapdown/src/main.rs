@@ -29,6 +29,7 @@ const CHECKPOINT_EVERY_NS: i64 = 100_000_000;
 /// samples), and the first solution's time when IMU samples came before any position.
 fn warn_epoch(name: &str, stage: &StrapdownStage, e: &Epoch) {
     if stage.epochs() == 1000
+        && !e.bridged
         && let Some(w) = &stage.strapdown.stats.imu_rate_mismatch
     {
         tracing::warn!("{name}: {w}");

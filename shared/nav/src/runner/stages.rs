@@ -74,6 +74,8 @@ pub struct Epoch {
     /// On the first solution: how many IMU epochs came before it without a position (nothing
     /// to publish without one), when any did.
     pub first_after: Option<u64>,
+    /// Bridged to an aiding measurement while the IMU was silent (no IMU sample of its own).
+    pub bridged: bool,
 }
 
 /// The strapdown with its publishing rule (which epochs give a solution row).
@@ -112,14 +114,14 @@ impl StrapdownStage {
 impl StrapdownStage {
     /// An aiding measurement at `t_ns` while the IMU is silent: the state bridged to it (see
     /// [`Strapdown::bridge_to`]), so the filter can fuse the measurement, and its row.
-    fn bridge(&mut self, t_ns: i64, out: &mut Vec<Epoch>) {
-        if !self.bridge_silence {
+    fn bridge(&mut self, taken: bool, t_ns: i64, out: &mut Vec<Epoch>) {
+        if !taken || !self.bridge_silence {
             return;
         }
         if let Some(state) = self.strapdown.bridge_to(t_ns) {
             let solution = solution_for(&self.strapdown, &state);
             self.published += u64::from(solution.is_some());
-            out.push(Epoch { state, solution, first_after: None });
+            out.push(Epoch { state, solution, first_after: None, bridged: true });
         }
     }
 }
@@ -144,12 +146,13 @@ impl Stage for StrapdownStage {
                 };
                 let solution = row.filter(|_| is_published(self.epochs, self.decimation));
                 self.published += u64::from(solution.is_some());
-                out.push(Epoch { state, solution, first_after });
+                out.push(Epoch { state, solution, first_after, bridged: false });
                 Ok(())
             }
-            Input::Gps(f) => self.strapdown.on_gps(&f).map(|()| self.bridge(f.t_ns, out)),
-            Input::Baro(b) => self.strapdown.on_baro(&b).map(|()| self.bridge(b.t_ns, out)),
-            Input::Mag(m) => self.strapdown.on_mag(&m).map(|()| self.bridge(m.t_ns, out)),
+            // a measurement the strapdown takes (a usable fix, an enabled sensor)
+            Input::Gps(f) => self.strapdown.on_gps(&f).map(|taken| self.bridge(taken, f.t_ns, out)),
+            Input::Baro(b) => self.strapdown.on_baro(&b).map(|taken| self.bridge(taken, b.t_ns, out)),
+            Input::Mag(m) => self.strapdown.on_mag(&m).map(|taken| self.bridge(taken, m.t_ns, out)),
         }
     }
 }

@@ -285,10 +285,10 @@ impl Strapdown {
     }
 
     /// A GPS report.
-    pub fn on_gps(&mut self, fix: &GpsFix) -> Result<(), InputError> {
+    pub fn on_gps(&mut self, fix: &GpsFix) -> Result<bool, InputError> {
         fix.validate()?;
         if !self.cfg.gps_usable(fix) {
-            return Ok(());
+            return Ok(false);
         }
         if self.phase == InsPhase::Coarse {
             self.coarse.n_gps += 1;
@@ -296,14 +296,14 @@ impl Strapdown {
         }
         self.gps_velocity_seen |= fix.vel_ned_m_s.is_some();
         self.last_gps = Some(Last { t_ns: fix.t_ns, value: *fix });
-        Ok(())
+        Ok(true)
     }
 
     /// A barometer reading.
-    pub fn on_baro(&mut self, b: &BaroSample) -> Result<(), InputError> {
+    pub fn on_baro(&mut self, b: &BaroSample) -> Result<bool, InputError> {
         b.validate()?;
         if !self.cfg.baro.enabled {
-            return Ok(());
+            return Ok(false);
         }
         let h = altitude_from_pressure(b.pressure_pa);
         if self.phase == InsPhase::Coarse {
@@ -311,14 +311,14 @@ impl Strapdown {
             self.coarse.baro_height += h;
         }
         self.last_baro_m = Some(Last { t_ns: b.t_ns, value: h });
-        Ok(())
+        Ok(true)
     }
 
     /// A magnetometer reading.
-    pub fn on_mag(&mut self, m: &MagSample) -> Result<(), InputError> {
+    pub fn on_mag(&mut self, m: &MagSample) -> Result<bool, InputError> {
         m.validate()?;
         if !self.cfg.mag.enabled {
-            return Ok(());
+            return Ok(false);
         }
         if self.phase == InsPhase::Coarse {
             self.coarse.n_mag += 1;
@@ -345,7 +345,7 @@ impl Strapdown {
                 pi.on_mag(&cal);
             }
         }
-        Ok(())
+        Ok(true)
     }
 
     /// A filter output: applied at the first IMU epoch ≥ its time + D.
@@ -447,27 +447,31 @@ impl Strapdown {
         self.imu_flagged_until_ns = Some(t_ns + IMU_FLAG_HOLD_NS);
     }
 
-    /// Another sensor's input at `t_ns` while the IMU is silent. Inputs come in event-time
-    /// order (IMU first at equal time), so every IMU sample before `t_ns` has come: a silence
-    /// longer than [`SILENCE_BRIDGED_NS`] is a gap, known now rather than when the IMU
-    /// returns. It is bridged to `t_ns` (see [`Self::bridge`]) and the state there returned,
-    /// flagged, so the filter can fuse the measurement and the solution goes on, flagged,
-    /// through the gap. None when the IMU is not silent, before navigation, or past
-    /// [`MAX_COAST_S`].
+    /// Another sensor's measurement at `t_ns` (one it takes) while the IMU is silent. Inputs
+    /// come in event-time order (IMU first at equal time), so every IMU sample before `t_ns`
+    /// has come: a silence longer than [`SILENCE_BRIDGED_NS`] is a gap, known now rather than
+    /// when the IMU returns. From then on it is bridged to each measurement (see
+    /// [`Self::bridge`]) and the state there returned, flagged, so the filter can fuse the
+    /// measurement and the solution goes on, flagged, through the gap. None when the IMU is
+    /// not silent, before navigation, or past [`MAX_COAST_S`].
+    ///
+    /// (A checkpoint taken at a bridged state is of its time; checkpoints are written live
+    /// only, where nothing is bridged before the IMU returns.)
     pub fn bridge_to(&mut self, t_ns: i64) -> Option<InsState> {
         let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
         let prev = self.last_t_ns?;
         let silent_s = crate::time::dt_s(prev, t_ns);
         let coasting_s = crate::time::dt_s(self.gap_from_ns.unwrap_or(prev), t_ns);
-        if !mechanizing || t_ns - prev <= SILENCE_BRIDGED_NS || coasting_s > MAX_COAST_S {
+        let silent = if self.gap_from_ns.is_some() { t_ns > prev } else { t_ns - prev > SILENCE_BRIDGED_NS };
+        if !mechanizing || !silent || coasting_s > MAX_COAST_S {
             return None;
         }
         self.open_gap(t_ns);
+        // held values say nothing about standing still
+        self.stationary = false;
         self.bridge(silent_s, t_ns);
         self.last_t_ns = Some(t_ns);
         self.last_dt = silent_s;
-        // held values say nothing about standing still
-        self.stationary = false;
         self.apply_due_outputs(t_ns);
         Some(self.state(t_ns))
     }
@@ -509,6 +513,13 @@ impl Strapdown {
         self.held_s += turning + straight;
     }
 
+    /// The held specific force and rate (body) of the last bridged step: what the next state
+    /// says the IMU gave (the filter's acceleration and rate come from it).
+    fn record_held(&mut self, f_b: Vector3<f64>, w_b: Vector3<f64>) {
+        self.last_f_b = f_b;
+        self.last_w_b = w_b;
+    }
+
     /// Mechanize `span_s` in nominal steps with the (specific force, rate) `held` gives.
     fn mechanize_held(
         &mut self,
@@ -525,6 +536,7 @@ impl Strapdown {
             if let Some(m) = &mut self.mech {
                 m.step(&Increment { dtheta: w_b * h, dv: f_b * h, dt: h }, &forcing);
             }
+            self.record_held(f_b, w_b);
         }
     }
 
