@@ -149,6 +149,11 @@ impl Ekf {
             let long_enough = crate::time::dt_s(first, fix.t_ns) >= g.reanchor_after_s;
             if self.consecutive_gps_rejections >= g.reset_after_rejections && (!velocity_agrees || long_enough) {
                 self.reanchor(&residual, &Vector3::new(hacc, hacc, vacc));
+            } else if velocity_agrees && let Some(obs) = &vel_obs {
+                // a receiver's velocity (Doppler) does not share its position's error: fused on
+                // its own, it keeps the INS from drifting while the positions are refused
+                let (fused, _) = self.fuse(obs, g.gate_sigma);
+                self.stats.gps_velocity_only += u64::from(fused > 0);
             }
         } else {
             self.consecutive_gps_rejections = 0;

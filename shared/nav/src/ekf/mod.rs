@@ -57,6 +57,8 @@ pub struct EkfStats {
     pub gps_rejected: u64,
     pub gps_resets: u64,
     pub gps_velocity_rejected: u64,
+    /// fixes whose positions were rejected but whose velocity, agreeing with the INS, was fused
+    pub gps_velocity_only: u64,
     pub baro_fused: u64,
     pub baro_rejected: u64,
     pub mag_fused: u64,
