@@ -2,7 +2,7 @@
 //! filter, supervisor) asks here, so they cannot disagree at a boundary (a fix exactly one
 //! timeout old, a delay rounded two ways).
 
-use super::NavConfig;
+use super::{FilterKind, NavConfig};
 use crate::damping::Kinematics;
 use crate::types::GpsFix;
 use strapnav_earth::magnetic::MagneticField;
@@ -27,6 +27,11 @@ impl NavConfig {
     /// The GPS timeout (ns).
     pub fn gps_timeout_ns(&self) -> i64 {
         duration_ns(self.gps.timeout_s)
+    }
+
+    /// Whether the filter estimates the GPS velocity's lag (a state, see `gps.velocity_latency_sigma_s`).
+    pub fn estimates_velocity_lag(&self) -> bool {
+        self.filter == FilterKind::Eskf && self.gps.use_velocity && self.gps.velocity_latency_sigma_s > 0.0
     }
 
     /// Whether a fix is good enough to use: valid, and no worse than `gps.max_hacc_m` (a fix

@@ -428,7 +428,7 @@ impl Ekf {
         }
         if c.filter == FilterKind::Eskf {
             set(&mut d, TOFF, [c.gps.time_offset_sigma_s; 3]);
-            if c.gps.use_velocity {
+            if c.estimates_velocity_lag() {
                 set(&mut d, VLAT, [c.gps.velocity_latency_sigma_s; 3]);
             }
         }

@@ -3,7 +3,7 @@
 
 use super::sparse::Sparse;
 use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, MOUNT, POS, SG, SOFT, TOFF, VEL, VLAT};
-use crate::config::{FilterKind, NavConfig};
+use crate::config::NavConfig;
 use nalgebra::{Matrix3, Vector3};
 use strapnav_earth::gravity::normal_gravity_dh;
 use strapnav_earth::{OMEGA_IE, earth_rate_ned, radii, transport_rate_ned};
@@ -161,7 +161,7 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
     }
     q[(TOFF.start, TOFF.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;
     // (estimated only by the closed-loop filter, and only when asked for: else it stays 0)
-    if cfg.filter == FilterKind::Eskf && cfg.gps.use_velocity && cfg.gps.velocity_latency_sigma_s > 0.0 {
+    if cfg.estimates_velocity_lag() {
         q[(VLAT.start, VLAT.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;
     }
     q[(BARO.start, BARO.start)] = cfg.baro.bias_walk_m_sqrt_s.powi(2) * dt;

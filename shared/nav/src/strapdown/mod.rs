@@ -419,7 +419,7 @@ impl Strapdown {
         self.last_w_b = w_b;
         self.last_dt = dt;
 
-        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        let mechanizing = self.mechanizing();
         if mechanizing {
             let forcing = self.forcing(t_ns, &f_b, &w_b, dt);
             let mut w_int = w_b;
@@ -435,6 +435,11 @@ impl Strapdown {
             self.pending.retain(|o| o.t_ns >= t_ns);
         }
         Ok(self.state(t_ns))
+    }
+
+    /// Whether samples move the navigation state (fine alignment or navigating, with a state).
+    fn mechanizing(&self) -> bool {
+        matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some()
     }
 
     /// A gap is found at `t_ns` (once per gap, however many pieces bridge it): counted, and
@@ -458,7 +463,7 @@ impl Strapdown {
     /// (A checkpoint taken at a bridged state is of its time; checkpoints are written live
     /// only, where nothing is bridged before the IMU returns.)
     pub fn bridge_to(&mut self, t_ns: i64) -> Option<InsState> {
-        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        let mechanizing = self.mechanizing();
         let prev = self.last_t_ns?;
         let silent_s = crate::time::dt_s(prev, t_ns);
         let coasting_s = crate::time::dt_s(self.gap_from_ns.unwrap_or(prev), t_ns);
@@ -483,7 +488,7 @@ impl Strapdown {
     /// The time goes into the next state's `held_s`, so the filter's covariance grows by what
     /// the guess may cost.
     fn bridge(&mut self, missing_s: f64, t_ns: i64) {
-        let mechanizing = matches!(self.phase, InsPhase::Fine | InsPhase::Navigating) && self.mech.is_some();
+        let mechanizing = self.mechanizing();
         if !mechanizing || missing_s.is_nan() || missing_s <= 0.0 {
             return;
         }
