@@ -237,8 +237,10 @@ fn clock_note(offset_s: f64) -> Option<String> {
     let d = offset_s.abs();
     Some(if offset_s < 0.0 {
         format!(
-            "the GPS stamps are {d:.3} s earlier than the IMU's clock (estimated), and the solution is on the IMU's: if \
-             the IMU's stamps are late (a logger's delay), raise `imu.latency_s` by {d:.3} s to put it on the GPS's"
+            "the GPS stamps are {d:.3} s earlier than the IMU's clock (estimated): the IMU's stamps taken as late, the \
+             solution is carried {d:.3} s ahead onto the GPS's clock; if they are (a logger's delay), raise \
+             `imu.latency_s` by {d:.3} s to take it out at the source (and the barometer's and magnetometer's if they \
+             share the logger)"
         )
     } else {
         format!(

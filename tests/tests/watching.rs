@@ -78,7 +78,7 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
         ("strapnav/baro/sample", "strapnav::BaroSample::v1"),
         ("strapnav/mag/sample", "strapnav::MagSample::v1"),
         ("strapnav/ins/state", "strapnav::InsState::v2"),
-        ("strapnav/ekf/output", "strapnav::EkfOutput::v3"),
+        ("strapnav/ekf/output", "strapnav::EkfOutput::v4"),
         ("strapnav/nav/solution", "strapnav::NavSolution::v3"),
         ("strapnav/nav/mode", "strapnav::ModeChange::v1"),
         ("strapnav/sys/health", "strapnav::Health::v1"),

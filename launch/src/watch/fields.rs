@@ -230,6 +230,7 @@ impl Fields for m::EkfOutput {
         three(&mut f, ["std_psi_n", "std_psi_e", "std_psi_d"], DEG, deg3(self.std_att_rad), 4);
         three(&mut f, ["std_bg_x", "std_bg_y", "std_bg_z"], DEG_S, deg3(self.std_gyro_bias_rad_s), 5);
         three(&mut f, ["std_ba_x", "std_ba_y", "std_ba_z"], M_S2, self.std_accel_bias_m_s2, 5);
+        f.push(num("lead", S, self.lead_s, 3));
         f
     }
 }

@@ -323,7 +323,7 @@ message!(InsState, topics::INS);
 /// The filter's output (filter → strapdown, supervisor): a correction applied at the first
 /// epoch ≥ t + D, the solution's 1-σ, and the filter's progress.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("strapnav::EkfOutput::v3")]
+#[type_name("strapnav::EkfOutput::v4")]
 #[repr(C)]
 pub struct EkfOutput {
     pub t_ns: i64,
@@ -351,6 +351,12 @@ pub struct EkfOutput {
     /// [`faults`] bits: the inputs the filter distrusts. (v3 added it.)
     pub faults: u32,
     pub _reserved: u32,
+    /// How far the published solution is carried ahead of the IMU's stamps (s, ≥ 0: the IMU's
+    /// clock found behind the GPS's), and the velocity (NED m/s) and attitude (NED rotation
+    /// vector, rad) changes over that time. (v4 added them.)
+    pub lead_s: f64,
+    pub lead_d_vel_ned_m_s: [f64; 3],
+    pub lead_d_att_ned_rad: [f64; 3],
 }
 message!(EkfOutput, topics::EKF);
 

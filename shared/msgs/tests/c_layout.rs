@@ -63,7 +63,10 @@ fn rust_layouts() -> Vec<Layout> {
             std_gyro_bias_rad_s,
             std_accel_bias_m_s2,
             faults,
-            _reserved
+            _reserved,
+            lead_s,
+            lead_d_vel_ned_m_s,
+            lead_d_att_ned_rad
         }),
         layout!(NavSolution {
             t_ns,

@@ -148,6 +148,25 @@ pub struct EkfOutput {
     /// The aiding sensors the filter distrusts at this epoch (GPS, baro, mag), and the IMU
     /// fault of the state it last saw.
     pub faults: Faults,
+    /// How far the published solution is carried ahead of the state at the IMU's stamp.
+    pub lead: OutputLead,
+}
+
+/// The published solution carried ahead of the state at the IMU's stamp by `s` seconds: the
+/// filter found the IMU's clock that far behind the GPS's (a logger's delay). A latency is
+/// never negative, so of two clocks the earlier is the truer: the solution is then put on the
+/// GPS's. When the GPS is the later one its offset is its own latency, and the IMU's clock
+/// stays (`s` = 0). The velocity and attitude moves are the filter's mean acceleration and rate
+/// over its last interval times `s` (not one sample's, which vibration shakes); the vertical
+/// velocity is not moved (a car's vertical acceleration is below that noise).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OutputLead {
+    /// The lead (s, ≥ 0).
+    pub s: f64,
+    /// Velocity change over the lead (NED, m/s).
+    pub d_vel_ned: Vector3<f64>,
+    /// Attitude change over the lead (NED rotation vector, rad).
+    pub d_att: Vector3<f64>,
 }
 
 /// Navigation mode (the solution's `mode` column).

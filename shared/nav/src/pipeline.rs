@@ -6,7 +6,7 @@
 
 use crate::config::{ConfigError, NavConfig};
 use crate::ekf::{Ekf, EkfStats};
-use crate::messages::{EkfOutput, Faults, InsPhase, InsState, Mode, ModeChange};
+use crate::messages::{EkfOutput, Faults, InsPhase, InsState, Mode, ModeChange, OutputLead};
 use crate::runner::stages::{
     Epoch, FilterInput, StrapdownStage, SupervisorInput, filter_streams, strapdown_streams, supervisor_streams,
 };
@@ -62,7 +62,7 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
     }
     let out = strapdown.last_output();
     let (pos, vel, q) = match out {
-        Some(o) => strapdown.corrected(s, &o.output_offset),
+        Some(o) => carried(strapdown.corrected(s, &o.output_offset), &o.lead),
         None => (s.pos, s.vel_ned, s.q_bn),
     };
     let navigating = matches!(s.phase, InsPhase::Fine | InsPhase::Navigating);
@@ -84,6 +84,22 @@ pub fn solution_for(strapdown: &Strapdown, s: &InsState) -> Option<Solution> {
         std_att_ned: sigma.map(|g| g.att),
         faults: s.faults | out.map_or(Faults::NONE, |o| o.faults.without(Faults::IMU)),
     })
+}
+
+/// The state `lead.s` seconds on (see [`OutputLead`]): the position moved by the velocity and
+/// half the velocity's change over the lead, the velocity and attitude by their changes.
+fn carried(
+    (pos, vel, q): (Geodetic, Vector3<f64>, UnitQuaternion<f64>),
+    lead: &OutputLead,
+) -> (Geodetic, Vector3<f64>, UnitQuaternion<f64>) {
+    if lead.s <= 0.0 {
+        return (pos, vel, q);
+    }
+    (
+        crate::strapdown::offset_geodetic_small(&pos, &((vel + lead.d_vel_ned * 0.5) * lead.s)),
+        vel + lead.d_vel_ned,
+        crate::attitude::rotation(&lead.d_att) * q,
+    )
 }
 
 /// Whether the `epoch`-th accepted IMU sample (1-based) is published under `decimation`.

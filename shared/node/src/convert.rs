@@ -207,6 +207,9 @@ pub fn ekf_to_msg(o: &n::EkfOutput, progress_ns: i64) -> m::EkfOutput {
         std_gyro_bias_rad_s: o.std_gyro_bias.into(),
         std_accel_bias_m_s2: o.std_accel_bias.into(),
         faults: o.faults.bits(),
+        lead_s: o.lead.s,
+        lead_d_vel_ned_m_s: o.lead.d_vel_ned.into(),
+        lead_d_att_ned_rad: o.lead.d_att.into(),
         ..Default::default()
     }
 }
@@ -226,6 +229,7 @@ pub fn ekf_from_msg(o: &m::EkfOutput) -> n::EkfOutput {
         gps_fused: o.gps_fused != 0,
         diverged: o.diverged != 0,
         faults: n::Faults::from_bits(o.faults),
+        lead: n::OutputLead { s: o.lead_s, d_vel_ned: v3(o.lead_d_vel_ned_m_s), d_att: v3(o.lead_d_att_ned_rad) },
     }
 }
 

@@ -9,7 +9,7 @@ use super::{Ekf, state};
 use crate::messages::InsState;
 use crate::types::GpsFix;
 use nalgebra::Vector3;
-use state::{ATT, POS, VEL};
+use state::{ATT, GM, POS, TOFF, VEL, VLAT};
 use strapnav_earth::geodesy::wrap_pi;
 
 /// Consecutive disagreeing fixes before a known heading is reset.
@@ -54,7 +54,11 @@ impl Ekf {
     }
 
     /// Set the heading error to `d_yaw` (rad), the velocity and position errors to the GPS's,
-    /// each with its σ and no correlation left.
+    /// each with its σ and no correlation left. `d_pos` is against the GPS less its correlated
+    /// error as the filter had it; that error goes back to its prior, as do the GPS time offset
+    /// and velocity lag, since the disagreement they had been explaining was the INS's (a wrong
+    /// heading drives the INS away; taken partly for the GPS's slow error and a GPS stamped
+    /// 0.8 s late, it stayed as a position error of metres for a minute after the reset).
     fn reset_heading(
         &mut self,
         d_yaw: f64,
@@ -68,6 +72,11 @@ impl Ekf {
         self.heading_observed = true;
         self.course_disagreements = 0;
         let head_sigma = self.cfg.align.course_heading_sigma_deg.to_radians();
+        let gm_sigma = self.gm_sigma;
+        let gm: [f64; 2] = std::array::from_fn(|k| std::mem::take(&mut self.gm[k]) + self.x[GM.at(k)]);
+        let (toff_sigma, vlat_sigma) = self.timing_sigmas();
+        self.time_offset_s = 0.0;
+        self.velocity_lag_s = 0.0;
         let mut set = |i: usize, value: f64, sigma: f64| {
             self.x[i] = value;
             for j in 0..state::N {
@@ -77,9 +86,14 @@ impl Ekf {
             self.p[(i, i)] = sigma * sigma;
         };
         set(ATT.at(2), d_yaw, head_sigma);
+        // an INS running the wrong way looks like a GPS stamped a second late: the time offset
+        // and the velocity lag it drove go back to their priors too
+        set(TOFF.start, 0.0, toff_sigma);
+        set(VLAT.start, 0.0, vlat_sigma);
         for k in 0..2 {
+            set(GM.at(k), 0.0, gm_sigma[k]);
             set(VEL.at(k), d_vel[k], vel_sigma_m_s);
-            set(POS.at(k), d_pos[k], pos_sigma_m);
+            set(POS.at(k), d_pos[k] + gm[k], pos_sigma_m);
         }
     }
 }

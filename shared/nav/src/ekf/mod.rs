@@ -26,11 +26,12 @@ pub mod update;
 
 use crate::config::{FilterKind, NavConfig};
 use crate::mag_aiding::MagCalibration;
-use crate::messages::{EkfOutput, Faults, HeadingSource, InsCorrection, InsPhase, InsState};
+use crate::messages::{EkfOutput, Faults, HeadingSource, InsCorrection, InsPhase, InsState, OutputLead};
 use model::{LoopGains, ModelInputs};
 use nalgebra::Vector3;
 use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, MOUNT, POS, SG, SOFT, StateVec, TOFF, VEL, VLAT};
 use std::collections::VecDeque;
+use strapnav_earth::gravity::normal_gravity;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
 use update::{FilterError, Outcome, ScalarObs, check_covariance, scalar_update};
 
@@ -198,6 +199,9 @@ pub struct Ekf {
     measured_white: Option<(Vector3<f64>, Vector3<f64>)>,
     /// mean specific force over the last prediction interval (NED, m/s²)
     last_mean_f_ned: Vector3<f64>,
+    /// mean specific force over the last prediction interval (body, m/s²) and its samples
+    last_mean_f_b: Vector3<f64>,
+    last_interval_n: u32,
     ins: Option<InsState>,
     /// corrections sent and not yet seen applied: (apply at, seq, correction)
     pending: VecDeque<(i64, u64, InsCorrection)>,
@@ -258,6 +262,8 @@ impl Ekf {
             last_mean_w_sigma: 0.0,
             measured_white: None,
             last_mean_f_ned: Vector3::zeros(),
+            last_mean_f_b: Vector3::zeros(),
+            last_interval_n: 0,
             ins: None,
             pending: VecDeque::new(),
             late_counted: None,
@@ -426,12 +432,9 @@ impl Ekf {
             let yaw = if c.filter == FilterKind::Eskf { m } else { 0.0 };
             set(&mut d, MOUNT, [m, yaw, 0.0]);
         }
-        if c.filter == FilterKind::Eskf {
-            set(&mut d, TOFF, [c.gps.time_offset_sigma_s; 3]);
-            if c.estimates_velocity_lag() {
-                set(&mut d, VLAT, [c.gps.velocity_latency_sigma_s; 3]);
-            }
-        }
+        let (toff, vlat) = self.timing_sigmas();
+        set(&mut d, TOFF, [toff; 3]);
+        set(&mut d, VLAT, [vlat; 3]);
         // the height reference came from the GPS heights averaged over the coarse alignment,
         // whose error is the receiver's vertical error: that is the baro bias's uncertainty
         let vacc =
@@ -552,6 +555,8 @@ impl Ekf {
         self.t_p = t_ns;
         self.last_mean_w_b = w_b;
         self.last_mean_f_ned = f_ned;
+        self.last_mean_f_b = if self.acc.n > 0 { self.acc.sum_f_b / f64::from(self.acc.n) } else { s.f_b };
+        self.last_interval_n = self.acc.n;
         self.acc = Accum::default();
         self.stats.predictions += 1;
         if let Err(e) = check_covariance(&self.p) {
@@ -718,8 +723,10 @@ impl Ekf {
                 (u, rest)
             }
         };
+        let lead = self.output_lead();
         if let Some(l) = self.smoothing.as_deref_mut() {
             l.offset(t_ns + self.delay_ns, &offset);
+            l.lead(t_ns + self.delay_ns, &lead);
         }
         self.seq += 1;
         if !u.is_zero() {
@@ -732,7 +739,7 @@ impl Ekf {
                 self.p[(blk.at(2), blk.at(2))].sqrt(),
             )
         };
-        let std_pos = sd(POS);
+        let (std_pos, std_vel) = if lead.s > 0.0 { self.led_sigmas(&lead) } else { (sd(POS), sd(VEL)) };
         let (fused, rejected) = std::mem::take(&mut self.epoch_flags);
         self.stats.gps_time_offset_s = self.time_offset_s;
         self.stats.gps_velocity_latency_s = self.velocity_lag_s;
@@ -746,7 +753,7 @@ impl Ekf {
             correction: u,
             output_offset: offset,
             std_pos_ned: std_pos,
-            std_vel_ned: sd(VEL),
+            std_vel_ned: std_vel,
             std_att: sd(ATT),
             std_gyro_bias: sd(BG),
             std_accel_bias: sd(BA),
@@ -754,6 +761,65 @@ impl Ekf {
             gps_fused: fused,
             diverged: std_pos.max() > self.cfg.ekf.diverged_position_sigma_m,
             faults: self.faults_at(t_ns),
+            lead,
         });
+    }
+
+    /// Prior 1-σ of the GPS time offset and of its velocity's lag (s): zero where they are not
+    /// estimated (the `paper` filter; a lag σ of zero).
+    pub(super) fn timing_sigmas(&self) -> (f64, f64) {
+        let c = &self.cfg;
+        if c.filter != FilterKind::Eskf {
+            return (0.0, 0.0);
+        }
+        (c.gps.time_offset_sigma_s, if c.estimates_velocity_lag() { c.gps.velocity_latency_sigma_s } else { 0.0 })
+    }
+
+    /// The acceleration (NED, m/s²: specific force plus gravity) over the last prediction
+    /// interval's length up to the state `s`: the body's specific force of the current
+    /// interval's samples, the rest at the last interval's mean, turned by the attitude of `s`
+    /// (one that a heading reset has just turned holds): one sample's is shaken by the engine
+    /// and the road.
+    fn recent_accel_ned(&self, s: &InsState) -> Vector3<f64> {
+        let g_ned = Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
+        let (n_now, n_last) = (f64::from(self.acc.n), f64::from(self.last_interval_n));
+        let f_b = if n_now + n_last == 0.0 {
+            s.f_b
+        } else {
+            let from_last = (n_last - n_now).max(0.0);
+            (self.acc.sum_f_b + self.last_mean_f_b * from_last) / (n_now + from_last)
+        };
+        s.q_bn * f_b + g_ned
+    }
+
+    /// How far the published solution goes ahead of the IMU's stamp (see [`OutputLead`]): the
+    /// IMU's clock behind the GPS's by the estimated offset, or nothing.
+    fn output_lead(&self) -> OutputLead {
+        let s = -self.time_offset_s;
+        let Some(ins) = self.ins.filter(|_| s > 0.0) else { return OutputLead::default() };
+        // the earth's and transport rates over a fraction of a second are micro-radians: left out
+        let mut d_vel_ned = self.recent_accel_ned(&ins) * s;
+        // a car's vertical acceleration is below what a tenth of a second of vibration lets one
+        // see (leading vD by it doubled the vD error's growth when the IMU was 0.2 s late)
+        d_vel_ned.z = 0.0;
+        OutputLead { s, d_vel_ned, d_att: ins.q_bn * self.last_mean_w_b * s }
+    }
+
+    /// 1-σ of the led position and velocity (NED): the error at the IMU's stamp and the
+    /// offset's, which the lead multiplies by the velocity (acceleration). With x the true minus
+    /// the estimated error state, the led position's error is −δp + v·δτ, of variance
+    /// P_pp + v²·P_ττ − 2v·P_pτ per axis (the velocity's likewise with the acceleration).
+    fn led_sigmas(&self, lead: &OutputLead) -> (Vector3<f64>, Vector3<f64>) {
+        let v = self.ins.map_or_else(Vector3::zeros, |s| s.vel_ned);
+        let a = lead.d_vel_ned / lead.s;
+        let t = TOFF.start;
+        let sigma = |blk: Block, rate: &Vector3<f64>| {
+            Vector3::from_fn(|k, _| {
+                let i = blk.at(k);
+                let var = self.p[(i, i)] + rate[k] * rate[k] * self.p[(t, t)] - 2.0 * rate[k] * self.p[(i, t)];
+                var.max(0.0).sqrt()
+            })
+        };
+        (sigma(POS, &v), sigma(VEL, &a))
     }
 }

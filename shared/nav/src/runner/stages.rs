@@ -197,6 +197,10 @@ impl Stage for Ekf {
 
 /// The supervisor's inputs: states, GPS, then the filter's outputs (they answer the GPS).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "queued by value in the event-time merge for a few epochs; boxing would allocate per filter output"
+)]
 pub enum SupervisorInput {
     Ins(InsState),
     Gps(GpsFix),

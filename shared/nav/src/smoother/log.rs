@@ -6,7 +6,7 @@
 use crate::ekf::sparse::Sparse;
 use crate::ekf::state::{Cov, N, StateVec};
 use crate::ekf::{correction_of, subtract};
-use crate::messages::InsCorrection;
+use crate::messages::{InsCorrection, OutputLead};
 
 /// The navigation part of a correction: position (m), velocity (m/s), attitude (rad), NED.
 pub type Nav9 = [f64; 9];
@@ -86,6 +86,9 @@ pub struct SmootherLog {
     /// Offsets the published solution carried from each time on (the `paper` filter's
     /// output offsets; zero for the closed-loop filter): (from, navigation part).
     pub(crate) offsets: Vec<(i64, Nav9)>,
+    /// The lead the published solution carried from each time on (s, see
+    /// [`OutputLead`](crate::messages::OutputLead)).
+    pub(crate) leads: Vec<(i64, OutputLead)>,
 }
 
 impl SmootherLog {
@@ -156,6 +159,13 @@ impl SmootherLog {
             return;
         }
         self.offsets.push((t_ns, v));
+    }
+
+    /// The published solution is led by `lead` from `t_ns` on.
+    pub(crate) fn lead(&mut self, t_ns: i64, lead: &OutputLead) {
+        if self.leads.last().map_or(lead.s != 0.0, |(_, l)| l != lead) {
+            self.leads.push((t_ns, *lead));
+        }
     }
 
     /// The log ends with the filter's current estimate.

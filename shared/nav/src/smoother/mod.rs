@@ -15,6 +15,7 @@ pub use rts::SmootherStats;
 
 use crate::attitude::rotation;
 use crate::config::{FilterKind, NavConfig};
+use crate::messages::OutputLead;
 use crate::pipeline::Solution;
 use crate::strapdown::offset_geodetic_small;
 use nalgebra::Vector3;
@@ -25,6 +26,7 @@ use rts::SmoothedEpoch;
 pub struct SmoothedTrack {
     epochs: Vec<SmoothedEpoch>,
     offsets: Vec<(i64, Nav9)>,
+    leads: Vec<(i64, OutputLead)>,
     pub stats: SmootherStats,
 }
 
@@ -69,7 +71,7 @@ impl SmoothedTrack {
     pub fn new(mut log: SmootherLog) -> Self {
         let bytes = log.bytes() as u64;
         let (epochs, stats) = rts::backward(&mut log);
-        Self { epochs, offsets: log.offsets, stats: SmootherStats { bytes, ..stats } }
+        Self { epochs, offsets: log.offsets, leads: log.leads, stats: SmootherStats { bytes, ..stats } }
     }
 
     /// The smoothed row for the forward row `s`: unchanged where the filter did not run.
@@ -95,11 +97,34 @@ impl SmoothedTrack {
                 *ci -= oi;
             }
         }
+        // a row led onto the GPS's clock (see `OutputLead`) is led by the smoothed offset
+        // instead (the lead is −offset, at least zero), and is as uncertain as that offset times
+        // the speed, as the forward filter's
+        let k = self.leads.partition_point(|(t, _)| *t <= s.t_ns);
+        let lead = k.checked_sub(1).and_then(|k| self.leads.get(k)).map(|(_, l)| *l).unwrap_or_default();
+        if lead.s > 0.0 {
+            // the lead's moves are rates times its length: rescaled to the smoothed length
+            let more = (lead.s - epoch.d_toff).max(0.0) - lead.s;
+            let (rate_v, rate_att) = (lead.d_vel_ned / lead.s, lead.d_att / lead.s);
+            for k in 0..3 {
+                c[k] += s.vel_ned[k] * more;
+                c[3 + k] += rate_v[k] * more;
+                c[6 + k] += rate_att[k] * more;
+            }
+        }
+        let std_pos = Vector3::from_fn(|k, _| {
+            let (sigma, v) = (epoch.sigma[k], s.vel_ned[k]);
+            if lead.s > 0.0 {
+                (sigma * sigma + v * v * epoch.toff_var - 2.0 * v * epoch.pos_toff_cov[k]).max(0.0).sqrt()
+            } else {
+                sigma
+            }
+        });
         Solution {
             pos: offset_geodetic_small(&s.pos, &v3(&c, 0)),
             vel_ned: s.vel_ned + v3(&c, 3),
             q_bn: rotation(&v3(&c, 6)) * s.q_bn,
-            std_pos_ned: Some(v3(&epoch.sigma, 0)),
+            std_pos_ned: Some(std_pos),
             std_vel_ned: Some(v3(&epoch.sigma, 3)),
             std_att_ned: Some(v3(&epoch.sigma, 6)),
             ..*s

@@ -15,7 +15,7 @@
 //! into a growing error (measured: 8 m instead of 1 m).
 
 use super::log::{Epoch, Nav9, SmootherLog, nav9_of_state};
-use crate::ekf::state::{ATT, Cov, N, POS, StateVec, VEL};
+use crate::ekf::state::{ATT, Cov, N, POS, StateVec, TOFF, VEL};
 
 /// The smoothed correction at one epoch.
 #[derive(Debug, Clone)]
@@ -28,6 +28,11 @@ pub(crate) struct SmoothedEpoch {
     pub sigma: Nav9,
     /// Corrections the strapdown applied within the epoch (see [`Epoch::applied`]).
     pub applied: Vec<(i64, Nav9)>,
+    /// The smoother's change to the GPS time offset (s), and its smoothed variance (s²) and
+    /// covariance with the position (m·s, NED): a led row's lead and σ take them in.
+    pub d_toff: f64,
+    pub toff_var: f64,
+    pub pos_toff_cov: [f64; 3],
 }
 
 /// What the backward pass did.
@@ -107,7 +112,11 @@ pub(crate) fn backward(log: &mut SmootherLog) -> (Vec<SmoothedEpoch>, SmootherSt
             }
         }
         let (t_ns, correction, sigma) = (epoch.t_ns, nav9_of_state(&(x_plus + e)), sigma9(&ps));
-        out.push(SmoothedEpoch { t_ns, correction, sigma, applied: std::mem::take(&mut log.epochs[k].applied) });
+        let d_toff = x_plus[TOFF.start] + e[TOFF.start];
+        let (toff_var, pos_toff_cov) =
+            (ps[(TOFF.start, TOFF.start)], std::array::from_fn(|k| ps[(POS.at(k), TOFF.start)]));
+        let applied = std::mem::take(&mut log.epochs[k].applied);
+        out.push(SmoothedEpoch { t_ns, correction, sigma, applied, d_toff, toff_var, pos_toff_cov });
     }
     out.reverse();
     (out, stats)

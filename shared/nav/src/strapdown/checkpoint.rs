@@ -6,7 +6,7 @@
 
 use super::Strapdown;
 use crate::mechanization::{Mechanization, NavState};
-use crate::messages::{EkfOutput, InsCorrection, InsPhase};
+use crate::messages::{EkfOutput, InsCorrection, InsPhase, OutputLead};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use strapnav_earth::Geodetic;
@@ -48,6 +48,8 @@ pub struct LastOutput {
     /// δp NED m, δv NED m/s, δψ rad (the offset's other parts are zero)
     pub offset: [f64; 9],
     pub std: [f64; 15],
+    /// the solution's lead: s, δv NED m/s, δψ rad (see [`OutputLead`])
+    pub lead: [f64; 7],
 }
 
 /// Why a checkpoint cannot be resumed from.
@@ -82,7 +84,11 @@ impl Strapdown {
             {
                 std[3 * k..3 * k + 3].copy_from_slice(v.as_slice());
             }
-            LastOutput { t_ns: o.t_ns, seq: o.seq, offset, std }
+            let mut lead = [0.0; 7];
+            lead[0] = o.lead.s;
+            lead[1..4].copy_from_slice(o.lead.d_vel_ned.as_slice());
+            lead[4..].copy_from_slice(o.lead.d_att.as_slice());
+            LastOutput { t_ns: o.t_ns, seq: o.seq, offset, std, lead }
         });
         Some(Checkpoint {
             t_ns: self.last_t_ns?,
@@ -120,6 +126,7 @@ impl Strapdown {
             .chain(c.gyro_scale.iter())
             .chain(c.last_w_b.iter())
             .chain(c.last_f_b.iter())
+            .chain(c.last_output.iter().flat_map(|o| o.offset.iter().chain(&o.std).chain(&o.lead)))
             .all(|v| v.is_finite());
         if !finite || c.q_bn.iter().all(|v| *v == 0.0) {
             return Err(ResumeError::NotFinite);
@@ -159,6 +166,11 @@ impl Strapdown {
                 std_att: s(2),
                 std_gyro_bias: s(3),
                 std_accel_bias: s(4),
+                lead: OutputLead {
+                    s: o.lead[0],
+                    d_vel_ned: Vector3::new(o.lead[1], o.lead[2], o.lead[3]),
+                    d_att: Vector3::new(o.lead[4], o.lead[5], o.lead[6]),
+                },
                 ..Default::default()
             }
         });
