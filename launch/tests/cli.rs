@@ -7,11 +7,33 @@ fn strapnav(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_strapnav")).args(args).output().unwrap()
 }
 
-fn temp(name: &str) -> PathBuf {
+/// A test's own folder, removed when the test ends, failed or not.
+struct Temp(PathBuf);
+
+impl std::ops::Deref for Temp {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Temp {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn temp(name: &str) -> Temp {
     let d = std::env::temp_dir().join(format!("strapnav-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Temp(d)
 }
 
 /// A short drive: 20 s parked, a turn, a GPS outage.
