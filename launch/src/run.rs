@@ -142,7 +142,12 @@ fn check_sources(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<()> {
                 let ds = strapnav_io::Dataset::open(dir)?;
                 let file = format!("{}.csv", s.name());
                 if !ds.dir.join(&file).is_file() {
-                    bail!("{}: the {} source needs {file}", ds.dir.display(), s.name());
+                    bail!(
+                        "{}: the {} source needs {file} (a dataset without a barometer or magnetometer: \
+                         launch/replay-imu-gps.toml, or a profile without that source and its driver)",
+                        ds.dir.display(),
+                        s.name()
+                    );
                 }
             }
             SourceSpec::Sim { scenario, .. } => {

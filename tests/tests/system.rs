@@ -142,6 +142,39 @@ fn replay_is_deterministic_under_load_and_equals_solve() {
     assert!(in_gap >= 2, "{in_gap} rows inside the gap: {}", s.stderr);
 }
 
+/// A car recording's shape: an IMU and a GPS only, the IMU logged 0.2 s late. Through
+/// launch/replay-imu-gps.toml the processes compute what `solve` does, the lead onto the GPS's
+/// clock (carried on the bus in `EkfOutput`) included.
+#[test]
+fn an_imu_and_gps_dataset_logged_late_replays_as_solve_computes_it() {
+    let data = out_dir("imu-gps-data");
+    for name in ["dataset.toml", "gps.csv", "truth.csv"] {
+        std::fs::copy(drive_dataset().join(name), data.join(name)).expect("copy");
+    }
+    let imu = std::fs::read_to_string(drive_dataset().join("imu.csv")).expect("imu.csv");
+    let late: Vec<String> = imu
+        .lines()
+        .enumerate()
+        .map(|(i, l)| match (i, l.split_once(',')) {
+            (0, _) | (_, None) => l.to_string(),
+            (_, Some((t, rest))) => format!("{:.6},{rest}", t.parse::<f64>().expect("a time") + 0.2),
+        })
+        .collect();
+    std::fs::write(data.join("imu.csv"), late.join("\n") + "\n").expect("write imu.csv");
+    let data_s = data.display().to_string();
+    let nav = format!("nav.{DRIVE_NAV}");
+    let args = ["--dataset", data_s.as_str(), "--fast", "--set", nav.as_str()];
+    let (run, prefix, done) = Run::complete("imu-gps", "launch/replay-imu-gps.toml", &args);
+    assert!(done.status.success(), "run failed: {}", done.stderr);
+    assert_clean(&run, &prefix);
+    let solved = out_dir("imu-gps-solve");
+    let s = strapnav_cmd(&["solve", &data_s, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
+    assert!(s.status.success(), "solve failed: {}", s.stderr);
+    let said = format!("{}{}", s.stdout, s.stderr);
+    assert!(said.contains("carried") && said.contains("onto the GPS's clock"), "no lead:\n{said}");
+    assert_same_file(&run.join("solution.csv"), &solved.join("solution.csv"));
+}
+
 #[test]
 fn a_gps_driver_swapped_from_sim_to_dataset_changes_nothing_else() {
     let data = drive_dataset().display().to_string();
