@@ -128,18 +128,28 @@ fn replay_is_deterministic_under_load_and_equals_solve() {
         imu.lines().partition(|l| !t(l).is_some_and(|t| (t0 + 120.0..t0 + 123.0).contains(&t)));
     assert!(dropped.len() > 200, "{} IMU rows dropped", dropped.len());
     std::fs::write(gapped.join("imu.csv"), kept.join("\n") + "\n").expect("write imu.csv");
-    let gapped_s = gapped.display().to_string();
-    let args = ["--dataset", gapped_s.as_str(), "--fast", "--set", nav.as_str()];
-    let (g, pg, done) = Run::complete("replay-gap", "launch/replay.toml", &args);
-    assert!(done.status.success(), "run failed: {}", done.stderr);
-    assert_clean(&g, &pg);
-    let solved = out_dir("replay-gap-solve");
-    let s = strapnav_cmd(&["solve", &gapped_s, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
-    assert!(s.status.success(), "solve failed: {}", s.stderr);
-    assert_same_file(&g.join("solution.csv"), &solved.join("solution.csv"));
-    let rows = std::fs::read_to_string(solved.join("solution.csv")).expect("solution.csv");
+    let (said, solution) = assert_run_equals_solve("replay-gap", "launch/replay.toml", &gapped);
+    let rows = std::fs::read_to_string(solution).expect("solution.csv");
     let in_gap = rows.lines().filter(|l| t(l).is_some_and(|t| (t0 + 120.5..t0 + 123.0).contains(&t))).count();
-    assert!(in_gap >= 2, "{in_gap} rows inside the gap: {}", s.stderr);
+    assert!(in_gap >= 2, "{in_gap} rows inside the gap: {said}");
+}
+
+/// `profile` over the dataset `data` with `--fast` and the drive's navigation configuration,
+/// beside `solve` over it: the processes compute what `solve` does, bit for bit. Returns what
+/// `solve` said (stdout and stderr) and its solution file.
+fn assert_run_equals_solve(tag: &str, profile: &str, data: &Path) -> (String, PathBuf) {
+    let data_s = data.display().to_string();
+    let nav = format!("nav.{DRIVE_NAV}");
+    let args = ["--dataset", data_s.as_str(), "--fast", "--set", nav.as_str()];
+    let (run, prefix, done) = Run::complete(tag, profile, &args);
+    assert!(done.status.success(), "run failed: {}", done.stderr);
+    assert_clean(&run, &prefix);
+    let solved = out_dir(&format!("{tag}-solve"));
+    let s = strapnav_cmd(&["solve", &data_s, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
+    assert!(s.status.success(), "solve failed: {}", s.stderr);
+    let solution = solved.join("solution.csv");
+    assert_same_file(&run.join("solution.csv"), &solution);
+    (format!("{}{}", s.stdout, s.stderr), solution)
 }
 
 /// A car recording's shape: an IMU and a GPS only, the IMU logged 0.2 s late. Through
@@ -161,18 +171,8 @@ fn an_imu_and_gps_dataset_logged_late_replays_as_solve_computes_it() {
         })
         .collect();
     std::fs::write(data.join("imu.csv"), late.join("\n") + "\n").expect("write imu.csv");
-    let data_s = data.display().to_string();
-    let nav = format!("nav.{DRIVE_NAV}");
-    let args = ["--dataset", data_s.as_str(), "--fast", "--set", nav.as_str()];
-    let (run, prefix, done) = Run::complete("imu-gps", "launch/replay-imu-gps.toml", &args);
-    assert!(done.status.success(), "run failed: {}", done.stderr);
-    assert_clean(&run, &prefix);
-    let solved = out_dir("imu-gps-solve");
-    let s = strapnav_cmd(&["solve", &data_s, "--out", &solved.display().to_string(), "--set", DRIVE_NAV]);
-    assert!(s.status.success(), "solve failed: {}", s.stderr);
-    let said = format!("{}{}", s.stdout, s.stderr);
+    let (said, _) = assert_run_equals_solve("imu-gps", "launch/replay-imu-gps.toml", &data);
     assert!(said.contains("carried") && said.contains("onto the GPS's clock"), "no lead:\n{said}");
-    assert_same_file(&run.join("solution.csv"), &solved.join("solution.csv"));
 }
 
 #[test]

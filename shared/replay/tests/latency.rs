@@ -1,17 +1,12 @@
 //! A recording whose time stamps come late: the configured latency is taken out before the
 //! inputs merge, so the solution is the one of a recording stamped on time.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use strapnav_earth::Geodetic;
 use strapnav_earth::geodesy::ned_difference;
 use strapnav_io::{CsvReader, Dataset, Mode, SolutionRow};
 use strapnav_nav::NavConfig;
 use strapnav_sim::Scenario;
-
-/// Horizontal position error RMS of the NAV rows (m).
-fn nav_rms(ds: &Dataset, solution: &Path) -> f64 {
-    rms_of(ds, solution, &[Mode::Nav])
-}
 
 /// Horizontal position error RMS of the rows in `modes` (m).
 fn rms_of(ds: &Dataset, solution: &Path, modes: &[Mode]) -> f64 {
@@ -53,33 +48,53 @@ fn late_copy(from: &Path, to: &Path, files: &[&str], by: f64) {
     }
 }
 
+/// The paper drive simulated with `seed`: on time in `on-time/`, and in `late/` with the stamps
+/// of `files` 0.2 s late, in a folder of the test's own. Solves go into it beside them.
+struct Late {
+    dir: PathBuf,
+    date: strapnav_earth::magnetic::CivilDate,
+}
+
+impl Late {
+    fn new(tag: &str, seed: u64, files: &[&str]) -> Self {
+        let dir = std::env::temp_dir().join(format!("strapnav-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let s = Scenario::paper();
+        strapnav_sim::write_dataset(&s, seed, &dir.join("on-time"), |_, _| {}).unwrap();
+        late_copy(&dir.join("on-time"), &dir.join("late"), files, 0.2);
+        Self { dir, date: s.scenario.date }
+    }
+
+    /// Solve the dataset `ds` (`on-time` or `late`) with `cfg` into `name`: the horizontal RMS
+    /// of the rows in `modes` and the GPS time offset the filter found.
+    fn solve(&self, ds: &str, cfg: &NavConfig, name: &str, modes: &[Mode]) -> (f64, f64) {
+        let ds = Dataset::open(&self.dir.join(ds)).unwrap();
+        let out = self.dir.join(name);
+        let summary = strapnav_replay::solve(&ds, cfg, self.date, &out, Default::default(), |_| {}).unwrap();
+        (rms_of(&ds, &out.join("solution.csv"), modes), summary.stats.ekf.gps_time_offset_s)
+    }
+}
+
+impl Drop for Late {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
 #[test]
 fn a_gps_stamped_late_is_taken_back_by_its_configured_latency() {
-    let dir = std::env::temp_dir().join(format!("strapnav-latency-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let s = Scenario::paper();
-    let on_time = dir.join("on-time");
-    strapnav_sim::write_dataset(&s, 5, &on_time, |_, _| {}).unwrap();
-    // the same recording with every GPS stamp 0.2 s late (a receiver's transport delay)
-    let late = dir.join("late");
-    late_copy(&on_time, &late, &["gps.csv"], 0.2);
-
-    let solve_offset = |ds_dir: &Path, cfg: &NavConfig, name: &str| {
-        let ds = Dataset::open(ds_dir).unwrap();
-        let out = dir.join(name);
-        let summary = strapnav_replay::solve(&ds, cfg, s.scenario.date, &out, Default::default(), |_| {}).unwrap();
-        (nav_rms(&ds, &out.join("solution.csv")), summary.stats.ekf.gps_time_offset_s)
-    };
-    let solve = |ds_dir: &Path, cfg: &NavConfig, name: &str| solve_offset(ds_dir, cfg, name).0;
+    // every GPS stamp 0.2 s late (a receiver's transport delay)
+    let run = Late::new("latency", 5, &["gps.csv"]);
+    let nav = [Mode::Nav];
     let cfg = NavConfig::default();
-    let (reference, offset_on_time) = solve_offset(&on_time, &cfg, "reference");
+    let (reference, offset_on_time) = run.solve("on-time", &cfg, "reference", &nav);
     // at the defaults the filter estimates the offset
-    let (estimated, offset_late) = solve_offset(&late, &cfg, "estimated");
+    let (estimated, offset_late) = run.solve("late", &cfg, "estimated", &nav);
     let mut trusted = cfg.clone();
     trusted.gps.time_offset_sigma_s = 0.0;
-    let ignored = solve(&late, &trusted, "ignored");
+    let (ignored, _) = run.solve("late", &trusted, "ignored", &nav);
     trusted.gps.latency_s = 0.2;
-    let taken_out = solve(&late, &trusted, "taken-out");
+    let (taken_out, _) = run.solve("late", &trusted, "taken-out", &nav);
     println!(
         "NAV horizontal RMS: stamped on time {reference:.3} m, 0.2 s late {ignored:.3} m (stamps trusted), \
          {estimated:.3} m (offset estimated), latency configured {taken_out:.3} m"
@@ -89,7 +104,6 @@ fn a_gps_stamped_late_is_taken_back_by_its_configured_latency() {
     assert!(estimated < 1.1 * reference, "the offset estimated: {estimated:.3} vs {reference:.3} m");
     assert!((offset_late - 0.2).abs() < 0.1 && offset_on_time.abs() < 0.03);
     assert!(taken_out < 1.1 * reference, "{taken_out:.3} vs {reference:.3} m");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A logger that stamps what it reads from the IMU (and the barometer and magnetometer on the
@@ -98,26 +112,14 @@ fn a_gps_stamped_late_is_taken_back_by_its_configured_latency() {
 /// negative), so it matches a truth on the GPS's time as the on-time recording does.
 #[test]
 fn an_imu_logged_late_puts_the_solution_on_the_gps_clock() {
-    let dir = std::env::temp_dir().join(format!("strapnav-imu-latency-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let s = Scenario::paper();
-    let on_time = dir.join("on-time");
-    strapnav_sim::write_dataset(&s, 6, &on_time, |_, _| {}).unwrap();
-    let late = dir.join("late");
-    late_copy(&on_time, &late, &["imu.csv", "baro.csv", "mag.csv"], 0.2);
-    let solve = |ds_dir: &Path, cfg: &NavConfig, name: &str| {
-        let ds = Dataset::open(ds_dir).unwrap();
-        let out = dir.join(name);
-        let summary = strapnav_replay::solve(&ds, cfg, s.scenario.date, &out, Default::default(), |_| {}).unwrap();
-        let navigating = rms_of(&ds, &out.join("solution.csv"), &[Mode::Nav, Mode::Outage]);
-        (navigating, summary.stats.ekf.gps_time_offset_s)
-    };
+    let run = Late::new("imu-latency", 6, &["imu.csv", "baro.csv", "mag.csv"]);
+    let navigating = [Mode::Nav, Mode::Outage];
     let cfg = NavConfig::default();
-    let (reference, _) = solve(&on_time, &cfg, "reference");
-    let (estimated, offset) = solve(&late, &cfg, "estimated");
+    let (reference, _) = run.solve("on-time", &cfg, "reference", &navigating);
+    let (estimated, offset) = run.solve("late", &cfg, "estimated", &navigating);
     let mut trusted = cfg.clone();
     trusted.gps.time_offset_sigma_s = 0.0;
-    let (ignored, _) = solve(&late, &trusted, "ignored");
+    let (ignored, _) = run.solve("late", &trusted, "ignored", &navigating);
     println!(
         "horizontal RMS, NAV and OUTAGE: on time {reference:.3} m, IMU 0.2 s late {ignored:.3} m (stamps \
          trusted), {estimated:.3} m (offset estimated: {offset:.3} s)"
@@ -128,5 +130,4 @@ fn an_imu_logged_late_puts_the_solution_on_the_gps_clock() {
     // filter fused the positions with, so its positions follow
     assert!(offset < -0.1 && offset > -0.3, "the IMU's clock 0.2 s behind the GPS's, found {offset:.3} s");
     assert!(estimated < 1.1 * reference, "the offset estimated: {estimated:.3} vs {reference:.3} m");
-    let _ = std::fs::remove_dir_all(&dir);
 }
