@@ -407,3 +407,26 @@ impl Pipeline {
         &self.strapdown_stage.strapdown
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use strapnav_earth::geodesy::ned_difference;
+
+    #[test]
+    fn a_lead_carries_the_state_ahead_along_its_motion() {
+        let pos = Geodetic { lat_rad: 0.8, lon_rad: 0.3, h_m: 100.0 };
+        let vel = Vector3::new(10.0, -5.0, 0.5);
+        // 0.2 s ahead at 1 m/s² north and 0.1 rad/s about the vertical
+        let lead = OutputLead { s: 0.2, d_vel_ned: Vector3::new(0.2, 0.0, 0.0), d_att: Vector3::new(0.0, 0.0, 0.02) };
+        let (p, v, q) = carried((pos, vel, UnitQuaternion::identity()), &lead);
+        let moved = ned_difference(&pos, &p);
+        // s·v + s²·a/2: 2.02 m north, 1 m west, 0.1 m down
+        assert!((moved - Vector3::new(2.02, -1.0, 0.1)).norm() < 1e-6, "{moved:?}");
+        assert_eq!(v, Vector3::new(10.2, -5.0, 0.5));
+        assert!((q.euler_angles().2 - 0.02).abs() < 1e-12);
+        // no lead, no move
+        let none = carried((pos, vel, UnitQuaternion::identity()), &OutputLead::default());
+        assert_eq!(none, (pos, vel, UnitQuaternion::identity()));
+    }
+}

@@ -10,9 +10,15 @@ use strapnav_sim::Scenario;
 
 /// Horizontal position error RMS of the rows in `modes` (m).
 fn rms_of(ds: &Dataset, solution: &Path, modes: &[Mode]) -> f64 {
+    figures_of(ds, solution, modes).0
+}
+
+/// Of the rows in `modes`: the horizontal position error RMS (m), and the share of the north
+/// and east errors inside the rows' ±2σ.
+fn figures_of(ds: &Dataset, solution: &Path, modes: &[Mode]) -> (f64, f64) {
     let (truth, _) = ds.truth().unwrap().expect("a simulated dataset has its truth").read_all().unwrap();
     let (rows, _) = CsvReader::<SolutionRow>::open(solution).unwrap().read_all().unwrap();
-    let mut sum = 0.0;
+    let (mut sum, mut inside) = (0.0, 0usize);
     let mut n = 0usize;
     for r in rows.iter().filter(|r| modes.contains(&r.mode)) {
         let i = truth.partition_point(|x| x.t < r.t - 1e-6).min(truth.len() - 1);
@@ -22,9 +28,11 @@ fn rms_of(ds: &Dataset, solution: &Path, modes: &[Mode]) -> f64 {
             &Geodetic::from_degrees(r.lat_deg, r.lon_deg, r.h_m),
         );
         sum += d.x * d.x + d.y * d.y;
+        let within = |e: f64, s: Option<f64>| s.is_some_and(|s| e.abs() <= 2.0 * s);
+        inside += usize::from(within(d.x, r.std_ned_m[0])) + usize::from(within(d.y, r.std_ned_m[1]));
         n += 1;
     }
-    (sum / n.max(1) as f64).sqrt()
+    ((sum / n.max(1) as f64).sqrt(), inside as f64 / (2 * n.max(1)) as f64)
 }
 
 /// A copy of the dataset `from` in `to` with the stamps of `files` `by` seconds late.
@@ -72,6 +80,17 @@ impl Late {
         let out = self.dir.join(name);
         let summary = strapnav_replay::solve(&ds, cfg, self.date, &out, Default::default(), |_| {}).unwrap();
         (rms_of(&ds, &out.join("solution.csv"), modes), summary.stats.ekf.gps_time_offset_s)
+    }
+
+    /// Solve and smooth `ds` with `cfg` into `name`: [`figures_of`] the forward and the
+    /// smoothed rows in `modes`.
+    fn smoothed(&self, ds: &str, cfg: &NavConfig, name: &str, modes: &[Mode]) -> ((f64, f64), (f64, f64)) {
+        let ds = Dataset::open(&self.dir.join(ds)).unwrap();
+        let out = self.dir.join(name);
+        let options = strapnav_replay::SolveOptions { smooth: true };
+        strapnav_replay::solve(&ds, cfg, self.date, &out, options, |_| {}).unwrap();
+        let smoothed = out.join(strapnav_replay::SMOOTHED_FILE);
+        (figures_of(&ds, &out.join("solution.csv"), modes), figures_of(&ds, &smoothed, modes))
     }
 }
 
@@ -130,4 +149,14 @@ fn an_imu_logged_late_puts_the_solution_on_the_gps_clock() {
     // filter fused the positions with, so its positions follow
     assert!(offset < -0.1 && offset > -0.3, "the IMU's clock 0.2 s behind the GPS's, found {offset:.3} s");
     assert!(estimated < 1.1 * reference, "the offset estimated: {estimated:.3} vs {reference:.3} m");
+
+    // smoothed, the rows are led by the smoothed offset: as close and as honest
+    let ((fwd, fwd_share), (smo, smo_share)) = run.smoothed("late", &cfg, "smoothed", &navigating);
+    println!(
+        "smoothed: horizontal RMS {fwd:.3} → {smo:.3} m, N/E inside 2σ {:.1} → {:.1} %",
+        100.0 * fwd_share,
+        100.0 * smo_share
+    );
+    assert!(smo < 1.05 * fwd, "smoothed {smo:.3} m against forward {fwd:.3} m");
+    assert!(smo_share >= 0.9, "smoothed inside 2σ {smo_share:.3}: its σ too small");
 }

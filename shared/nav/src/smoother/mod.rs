@@ -135,6 +135,57 @@ impl SmoothedTrack {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::messages::{Faults, Mode};
+    use nalgebra::UnitQuaternion;
+    use strapnav_earth::Geodetic;
+    use strapnav_earth::geodesy::ned_difference;
+
+    #[test]
+    fn a_led_row_is_led_by_the_smoothed_offset_and_takes_in_its_sigma() {
+        // the forward row was led 0.2 s (offset −0.2 s); the smoother finds the offset 0.05 s
+        // later (−0.15 s): the row goes back 0.05 s along its velocity and acceleration
+        let epoch = SmoothedEpoch {
+            t_ns: 0,
+            correction: [0.0; 9],
+            sigma: [1.0; 9],
+            applied: Vec::new(),
+            d_toff: 0.05,
+            toff_var: 0.01f64.powi(2),
+            pos_toff_cov: [0.0; 3],
+        };
+        let lead = OutputLead { s: 0.2, d_vel_ned: Vector3::new(0.2, 0.0, 0.0), d_att: Vector3::new(0.0, 0.0, 0.02) };
+        let track = SmoothedTrack {
+            epochs: vec![epoch],
+            offsets: Vec::new(),
+            leads: vec![(0, lead)],
+            stats: SmootherStats::default(),
+        };
+        let pos = Geodetic { lat_rad: 0.8, lon_rad: 0.3, h_m: 100.0 };
+        let row = Solution {
+            t_ns: 1_000_000,
+            pos,
+            vel_ned: Vector3::new(10.0, 0.0, 0.0),
+            q_bn: UnitQuaternion::identity(),
+            mode: Mode::Nav,
+            std_pos_ned: Some(Vector3::repeat(1.0)),
+            std_vel_ned: Some(Vector3::repeat(1.0)),
+            std_att_ned: Some(Vector3::repeat(1.0)),
+            faults: Faults::NONE,
+        };
+        let s = track.apply(&row);
+        let moved = ned_difference(&pos, &s.pos);
+        assert!((moved.x + 0.5).abs() < 1e-6 && moved.y.abs() < 1e-6, "{moved:?}");
+        assert!((s.vel_ned.x - (10.0 - 0.05)).abs() < 1e-12, "{:?}", s.vel_ned);
+        let (_, _, yaw) = s.q_bn.euler_angles();
+        assert!((yaw + 0.005).abs() < 1e-9, "{yaw}");
+        let sigma = s.std_pos_ned.unwrap_or_default();
+        assert!((sigma.x - 1.01f64.sqrt()).abs() < 1e-12 && (sigma.y - 1.0).abs() < 1e-12, "{sigma:?}");
+        // a row not led keeps its place and the epoch's σ
+        let track = SmoothedTrack { leads: Vec::new(), ..track };
+        let s = track.apply(&row);
+        assert_eq!(s.pos, pos);
+        assert_eq!(s.std_pos_ned, Some(Vector3::repeat(1.0)));
+    }
 
     #[test]
     fn the_expected_memory_counts_an_epoch_per_prediction_and_never_more_than_per_sample() {
