@@ -169,6 +169,17 @@ pub struct OutputLead {
     pub d_att: Vector3<f64>,
 }
 
+impl OutputLead {
+    /// 1-σ of one led axis: the error at the IMU's stamp (variance `var`) and the offset's
+    /// (`toff_var`, s²; `cov` between the two), which the lead multiplies by the axis's `rate`
+    /// (velocity for a position, acceleration for a velocity). With x the true minus the
+    /// estimated error state the led error is −δ + rate·δτ, of variance
+    /// var + rate²·toff_var − 2·rate·cov.
+    pub fn sigma(var: f64, rate: f64, toff_var: f64, cov: f64) -> f64 {
+        (var + rate * rate * toff_var - 2.0 * rate * cov).max(0.0).sqrt()
+    }
+}
+
 /// Navigation mode (the solution's `mode` column).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Mode {

@@ -805,10 +805,8 @@ impl Ekf {
         OutputLead { s, d_vel_ned, d_att: ins.q_bn * self.last_mean_w_b * s }
     }
 
-    /// 1-σ of the led position and velocity (NED): the error at the IMU's stamp and the
-    /// offset's, which the lead multiplies by the velocity (acceleration). With x the true minus
-    /// the estimated error state, the led position's error is −δp + v·δτ, of variance
-    /// P_pp + v²·P_ττ − 2v·P_pτ per axis (the velocity's likewise with the acceleration).
+    /// 1-σ of the led position and velocity (NED, see [`OutputLead::sigma`]): the position's
+    /// rate is the velocity, the velocity's the lead's acceleration.
     fn led_sigmas(&self, lead: &OutputLead) -> (Vector3<f64>, Vector3<f64>) {
         let v = self.ins.map_or_else(Vector3::zeros, |s| s.vel_ned);
         let a = lead.d_vel_ned / lead.s;
@@ -816,8 +814,7 @@ impl Ekf {
         let sigma = |blk: Block, rate: &Vector3<f64>| {
             Vector3::from_fn(|k, _| {
                 let i = blk.at(k);
-                let var = self.p[(i, i)] + rate[k] * rate[k] * self.p[(t, t)] - 2.0 * rate[k] * self.p[(i, t)];
-                var.max(0.0).sqrt()
+                OutputLead::sigma(self.p[(i, i)], rate[k], self.p[(t, t)], self.p[(i, t)])
             })
         };
         (sigma(POS, &v), sigma(VEL, &a))

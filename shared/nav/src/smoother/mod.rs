@@ -115,7 +115,7 @@ impl SmoothedTrack {
         let std_pos = Vector3::from_fn(|k, _| {
             let (sigma, v) = (epoch.sigma[k], s.vel_ned[k]);
             if lead.s > 0.0 {
-                (sigma * sigma + v * v * epoch.toff_var - 2.0 * v * epoch.pos_toff_cov[k]).max(0.0).sqrt()
+                OutputLead::sigma(sigma * sigma, v, epoch.toff_var, epoch.pos_toff_cov[k])
             } else {
                 sigma
             }
