@@ -166,9 +166,10 @@ pub fn solve(
     say!(
         "estimated: GPS stamps {:+.3} s from the IMU's clock (gps.time_offset_sigma_s), GPS velocity {:+.3} s behind \
          its position (gps.velocity_latency_sigma_s), IMU mounting roll/pitch/yaw {mr:.1}/{mp:.1}/{my:.1}° from the \
-         vehicle (nhc.mounting_sigma_deg)",
+         vehicle (nhc.mounting_sigma_deg), suspension pitch {:.2}° per m/s² (nhc.pitch_per_accel_sigma_deg_s2)",
         e.gps_time_offset_s,
-        e.gps_velocity_latency_s
+        e.gps_velocity_latency_s,
+        e.pitch_per_accel_deg_s2
     );
     if let Some(line) = clock_note(e.gps_time_offset_s) {
         say!("strapnav: note: {line}");

@@ -187,13 +187,19 @@ fn a_stop_reached_during_an_outage_holds_the_car_still() {
     // the drift before the stop: velocity and position errors are correlated)
     let (moved, speed) = creep(&sol, 480.0, 499.0);
     assert!(moved < 0.5 && speed < 0.05, "parked in the outage: moved {moved:.2} m, speed {speed:.3} m/s");
-    // and the speed test is what makes it: trusting the INS speed as if it were exact, the
-    // stop goes unseen and the solution drives away
-    let mut strict = NavConfig::default();
-    strict.align.speed_sigmas = 0.0;
-    let (sol, _) = solve(&run, &strict);
-    let (moved_strict, _) = creep(&sol, 480.0, 499.0);
-    assert!(moved_strict > 3.0, "without the σ allowance: moved {moved_strict:.2} m");
+    // and the speed test's σ allowance is what makes it: here the INS speed at the stop is
+    // 0.23 m/s. With a stationary speed limit of 0.2 m/s the allowance still sees the stop;
+    // trusting the INS speed as if it were exact, the stop goes unseen and the solution
+    // drives away
+    let tight = |speed_sigmas: f64| {
+        let mut c = NavConfig::default();
+        c.align.speed_max_m_s = 0.2;
+        c.align.speed_sigmas = speed_sigmas;
+        creep(&solve(&run, &c).0, 480.0, 499.0).0
+    };
+    let (with, without) = (tight(NavConfig::default().align.speed_sigmas), tight(0.0));
+    assert!(with < 0.5, "a 0.2 m/s limit with the σ allowance: moved {with:.2} m");
+    assert!(without > 3.0, "a 0.2 m/s limit without the σ allowance: moved {without:.2} m");
 }
 
 #[test]

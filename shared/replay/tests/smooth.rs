@@ -61,10 +61,20 @@ fn check(cfg: &NavConfig, seed: u64) {
         assert!(v_smooth[k] < 0.9 * v_fwd[k], "velocity {v_smooth:?} vs forward {v_fwd:?}");
         assert!(a_smooth[k] < 0.9 * a_fwd[k], "attitude {a_smooth:?} vs forward {a_fwd:?}");
     }
-    // outages bridged from both ends (the drift left is mostly the GPS's own correlated error
-    // changing between the two ends)
+    // outages bridged from both ends. The drift (the error minus the error at the outage's
+    // last fix) of the forward filter is the INS's alone, while the smoothed solution follows
+    // the GPS's correlated error (2 m, 60 s) from its value at one end to the other: its change
+    // across a 26 s outage is as large as the INS's drift. So the bridging is measured on the
+    // same drive with that error off
     let hypot = |d: [f64; 2]| d[0].hypot(d[1]);
-    assert!(hypot(d_smooth) < 0.7 * hypot(d_fwd), "outage drift {d_smooth:?} vs forward {d_fwd:?}");
+    let mut exact = Scenario::paper();
+    exact.gps.position_sigma_m = [0.0; 3];
+    let run_exact = simulate(&exact, seed);
+    let (fwd_exact, smooth_exact, _) = solve_smoothed(&run_exact, cfg);
+    let (e_fwd, e_smooth) = (outage_drift(&run_exact, &fwd_exact), outage_drift(&run_exact, &smooth_exact));
+    eprintln!("without the GPS's correlated error: outage drift N/E {e_fwd:.2?} → {e_smooth:.2?} m");
+    assert!(hypot(e_smooth) < 0.7 * hypot(e_fwd), "outage drift {e_smooth:?} vs forward {e_fwd:?}");
+    assert!(hypot(d_smooth) < 1.5 * hypot(d_fwd), "outage drift {d_smooth:?} vs forward {d_fwd:?}");
     // the position is the GPS's correlated error (2 m, 60 s) either way: not made worse (one
     // axis may trade against the other where the error's direction turns), and the horizontal
     // σ still covers it (the absolute height is the barometer's bias)

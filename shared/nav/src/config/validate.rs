@@ -18,10 +18,11 @@ impl NavConfig {
         if !(self.align.speed_sigmas >= 0.0
             && self.align.speed_allowance_max_m_s >= 0.0
             && self.nhc.pitch_per_accel_deg_s2 >= 0.0
+            && self.nhc.pitch_per_accel_sigma_deg_s2 >= 0.0
             && self.nhc.slip_per_lateral_accel_deg_s2 >= 0.0)
         {
-            return bad("align.speed_sigmas, align.speed_allowance_max_m_s, nhc.pitch_per_accel_deg_s2 and \
-                 nhc.slip_per_lateral_accel_deg_s2 must be ≥ 0"
+            return bad("align.speed_sigmas, align.speed_allowance_max_m_s, nhc.pitch_per_accel_deg_s2, \
+                 nhc.pitch_per_accel_sigma_deg_s2 and nhc.slip_per_lateral_accel_deg_s2 must be ≥ 0"
                 .into());
         }
         if self.align.coarse_s > self.align.duration_s && self.align.duration_s > 0.0 {

@@ -76,8 +76,12 @@ pub struct NhcConfig {
     pub sigma_lateral_m_s: f64,
     pub sigma_vertical_m_s: f64,
     /// Body pitch on the suspension per m/s² of longitudinal acceleration (deg per m/s²;
-    /// about 2°/g for a car): the vertical constraint's σ widens by speed × that angle.
+    /// about 2°/g for a car; nose up when speeding up): the velocity leaves the body's x axis
+    /// by that angle × the acceleration, and the vertical constraint expects it. The filter
+    /// estimates the rest (one state) starting from this value.
     pub pitch_per_accel_deg_s2: f64,
+    /// 1-σ of `pitch_per_accel_deg_s2` (deg per m/s²); 0: known, not estimated.
+    pub pitch_per_accel_sigma_deg_s2: f64,
     /// The tyres' side slip per m/s² of lateral acceleration (deg per m/s²; a passenger car's
     /// rear axle: about 0.3, from its load over the tyres' cornering stiffness): in a turn the
     /// lateral constraint's σ widens by speed × that angle, since the velocity leaves the body's
@@ -143,6 +147,7 @@ impl Default for NhcConfig {
             sigma_lateral_m_s: 0.1,
             sigma_vertical_m_s: 0.1,
             pitch_per_accel_deg_s2: 0.2,
+            pitch_per_accel_sigma_deg_s2: 0.2,
             slip_per_lateral_accel_deg_s2: 0.3,
             lever_arm_m: [0.0; 3],
             min_speed_m_s: 1.0,

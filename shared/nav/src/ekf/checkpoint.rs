@@ -35,6 +35,10 @@ pub struct Checkpoint {
     /// The GPS velocity's lag estimate beyond the configured (s).
     #[serde(default)]
     pub velocity_lag_s: f64,
+    /// The suspension's pitch compliance, configured + estimated (rad per m/s²); absent in
+    /// an older checkpoint: as configured.
+    #[serde(default)]
+    pub pitch_per_accel_rad_s2: Option<f64>,
     pub baro_bias_m: Option<f64>,
     pub last_gps_ns: Option<i64>,
     pub last_mag_ns: Option<i64>,
@@ -76,6 +80,7 @@ impl Ekf {
             },
             time_offset_s: self.time_offset_s,
             velocity_lag_s: self.velocity_lag_s,
+            pitch_per_accel_rad_s2: Some(self.squat_rad_per_m_s2),
             baro_bias_m: self.baro_bias,
             last_gps_ns: self.last_gps_ns,
             last_mag_ns: self.last_mag_ns,
@@ -113,6 +118,8 @@ impl Ekf {
         self.mount = nalgebra::Rotation3::from_euler_angles(r, p, y);
         self.time_offset_s = c.time_offset_s;
         self.velocity_lag_s = c.velocity_lag_s;
+        self.squat_rad_per_m_s2 =
+            c.pitch_per_accel_rad_s2.unwrap_or_else(|| self.cfg.nhc.pitch_per_accel_deg_s2.to_radians());
         self.baro_bias = c.baro_bias_m;
         self.last_gps_ns = c.last_gps_ns;
         self.last_mag_ns = c.last_mag_ns;

@@ -36,12 +36,12 @@ impl Ekf {
             self.stats.zupt_rejected += u64::from(r);
         } else if self.cfg.nhc.enabled && speed > self.cfg.nhc.min_speed_m_s {
             let n = &self.cfg.nhc;
-            // the body pitches on its suspension when the car speeds up or brakes, so its
-            // velocity leaves the body x axis by about V·k·a (rad): widen the vertical σ by it
+            // the body pitches on its suspension when the car speeds up or brakes (nose up,
+            // nose down), so its velocity leaves the body's x axis by k·a (rad, k a state)
             let g_ned = Vector3::new(0.0, 0.0, normal_gravity(s.pos.lat_rad, s.pos.h_m));
             let a_b = c_bn.transpose() * (self.last_mean_f_ned + g_ned);
-            let pitch = n.pitch_per_accel_deg_s2.to_radians() * a_b.x.abs();
-            let sigma_vertical = n.sigma_vertical_m_s.hypot(speed * pitch);
+            let a_v = self.mount.matrix() * a_b;
+            let estimated = n.pitch_per_accel_sigma_deg_s2 > 0.0;
             // and its tyres slip in a turn: the velocity leaves the body's axis sideways
             let slip = n.slip_per_lateral_accel_deg_s2.to_radians() * a_b.y.abs();
             let sigma_lateral = n.sigma_lateral_m_s.hypot(speed * slip);
@@ -51,8 +51,9 @@ impl Ekf {
                 &s.vel_ned,
                 &self.last_mean_w_b,
                 &Vector3::from(n.lever_arm_m),
+                aiding::vehicle::Squat { rad_per_m_s2: self.squat_rad_per_m_s2, accel_m_s2: a_v.x, estimated },
                 sigma_lateral,
-                sigma_vertical,
+                n.sigma_vertical_m_s,
             );
             let (f, r) = self.fuse(&obs, 5.0);
             self.stats.nhc_fused += u64::from(f);

@@ -29,7 +29,7 @@ use crate::mag_aiding::MagCalibration;
 use crate::messages::{EkfOutput, Faults, HeadingSource, InsCorrection, InsPhase, InsState, OutputLead};
 use model::{LoopGains, ModelInputs};
 use nalgebra::Vector3;
-use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, MOUNT, POS, SG, SOFT, StateVec, TOFF, VEL, VLAT};
+use state::{ATT, BA, BARO, BG, Block, Cov, GM, MAG, MOUNT, POS, SG, SOFT, SQUAT, StateVec, TOFF, VEL, VLAT};
 use std::collections::VecDeque;
 use strapnav_earth::gravity::normal_gravity;
 use strapnav_earth::magnetic::{CivilDate, MagneticField, magnetic_field};
@@ -102,6 +102,9 @@ pub struct EkfStats {
     /// estimated lag of the GPS velocity behind its position, beyond `gps.velocity_latency_s` (s)
     pub gps_velocity_latency_s: f64,
     pub mounting_deg: [f64; 3],
+    /// the suspension's pitch per m/s² of longitudinal acceleration (deg per m/s²), as
+    /// configured plus as estimated
+    pub pitch_per_accel_deg_s2: f64,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -218,6 +221,8 @@ pub struct Ekf {
     time_offset_s: f64,
     /// the GPS velocity's estimated lag behind its position, beyond the configured (s)
     velocity_lag_s: f64,
+    /// the suspension's pitch compliance (rad per m/s²; configured + estimated, see [`SQUAT`])
+    squat_rad_per_m_s2: f64,
     mag_cal: MagCalibration,
     baro_bias: Option<f64>,
     field: Option<MagneticField>,
@@ -274,6 +279,7 @@ impl Ekf {
             mount: configured_mount(cfg),
             time_offset_s: 0.0,
             velocity_lag_s: 0.0,
+            squat_rad_per_m_s2: cfg.nhc.pitch_per_accel_deg_s2.to_radians(),
             mag_cal: MagCalibration::from_config(cfg.mag.hard_iron_ut, cfg.mag.soft_iron),
             baro_bias: None,
             field: None,
@@ -435,6 +441,9 @@ impl Ekf {
         let (toff, vlat) = self.timing_sigmas();
         set(&mut d, TOFF, [toff; 3]);
         set(&mut d, VLAT, [vlat; 3]);
+        if c.nhc.enabled {
+            set(&mut d, SQUAT, [c.nhc.pitch_per_accel_sigma_deg_s2.to_radians(); 3]);
+        }
         // the height reference came from the GPS heights averaged over the coarse alignment,
         // whose error is the receiver's vertical error: that is the baro bias's uncertainty
         let vacc =
@@ -452,6 +461,7 @@ impl Ekf {
         self.mount = configured_mount(c);
         self.time_offset_s = 0.0;
         self.velocity_lag_s = 0.0;
+        self.squat_rad_per_m_s2 = c.nhc.pitch_per_accel_deg_s2.to_radians();
         self.baro_bias = s.baro_reference_m.map(|b| b - s.pos.h_m);
         if self.field.is_none() {
             self.field = magnetic_field(&s.pos, self.date).ok();
@@ -680,6 +690,8 @@ impl Ekf {
         self.x[TOFF.start] = 0.0;
         self.velocity_lag_s += self.x[VLAT.start];
         self.x[VLAT.start] = 0.0;
+        self.squat_rad_per_m_s2 += self.x[SQUAT.start];
+        self.x[SQUAT.start] = 0.0;
         let d_mount = Vector3::new(0.0, self.x[MOUNT.at(0)], self.x[MOUNT.at(1)]);
         if d_mount != Vector3::zeros() {
             self.mount *= nalgebra::Rotation3::new(d_mount);
@@ -743,6 +755,7 @@ impl Ekf {
         let (fused, rejected) = std::mem::take(&mut self.epoch_flags);
         self.stats.gps_time_offset_s = self.time_offset_s;
         self.stats.gps_velocity_latency_s = self.velocity_lag_s;
+        self.stats.pitch_per_accel_deg_s2 = self.squat_rad_per_m_s2.to_degrees();
         self.stats.mounting_deg = {
             let (r, p, y) = self.mount.euler_angles();
             [r, p, y].map(f64::to_degrees)

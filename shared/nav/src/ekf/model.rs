@@ -2,7 +2,7 @@
 //! (eq. 15), and the discrete process noise from the sensor specifications.
 
 use super::sparse::Sparse;
-use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, MOUNT, POS, SG, SOFT, TOFF, VEL, VLAT};
+use super::state::{ATT, BA, BARO, BG, Cov, GM, MAG, MOUNT, POS, SG, SOFT, SQUAT, TOFF, VEL, VLAT};
 use crate::config::NavConfig;
 use nalgebra::{Matrix3, Vector3};
 use strapnav_earth::gravity::normal_gravity_dh;
@@ -118,6 +118,9 @@ pub const SOFT_IRON_WALK_PER_S: f64 = 1e-9;
 /// Random walk of the IMU mounting (rad²/s): a bracket is fixed; what it allows is a settling
 /// of (0.03°)² an hour, so that once learnt it stops absorbing heading error.
 pub const MOUNTING_WALK_RAD2_PER_S: f64 = 1e-10;
+/// Random walk of the suspension's pitch compliance ((rad per m/s²)²/s): a car's springs and
+/// load change slowly; (0.01° per m/s²)² an hour.
+pub const SQUAT_WALK_PER_S: f64 = 1e-11;
 /// Random walk of the GPS time offset (s²/s): a logger's delay is nearly constant; (6 ms)² an
 /// hour.
 pub const TIME_OFFSET_WALK_S2_PER_S: f64 = 1e-8;
@@ -160,6 +163,9 @@ pub fn process_noise(m: &ModelInputs, cfg: &NavConfig, dt: f64, gm_sigma_ned: &V
         q[(MOUNT.at(k), MOUNT.at(k))] = MOUNTING_WALK_RAD2_PER_S * dt;
     }
     q[(TOFF.start, TOFF.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;
+    if cfg.nhc.enabled && cfg.nhc.pitch_per_accel_sigma_deg_s2 > 0.0 {
+        q[(SQUAT.start, SQUAT.start)] = SQUAT_WALK_PER_S * dt;
+    }
     // (estimated only by the closed-loop filter, and only when asked for: else it stays 0)
     if cfg.estimates_velocity_lag() {
         q[(VLAT.start, VLAT.start)] = TIME_OFFSET_WALK_S2_PER_S * dt;

@@ -55,11 +55,16 @@ pub const TOFF: Block = Block { start: 29, len: 1 };
 /// filter their Doppler velocity), beyond `gps.velocity_latency_s`: its velocity is of the
 /// INS state at t − offset − latency.
 pub const VLAT: Block = Block { start: 30, len: 1 };
+/// The suspension's pitch compliance (rad per m/s²) beyond the configured
+/// `nhc.pitch_per_accel_deg_s2`: a car's body pitches nose up when it speeds up and dives when
+/// it brakes, by about this × its longitudinal acceleration, so its velocity leaves the body's
+/// x axis by that angle. The vertical constraint expects it.
+pub const SQUAT: Block = Block { start: 31, len: 1 };
 /// Number of states.
-pub const N: usize = 31;
+pub const N: usize = 32;
 
 /// All blocks with their names (for messages and tests).
-pub const BLOCKS: [(&str, Block); 13] = [
+pub const BLOCKS: [(&str, Block); 14] = [
     ("pos", POS),
     ("vel", VEL),
     ("att", ATT),
@@ -73,6 +78,7 @@ pub const BLOCKS: [(&str, Block); 13] = [
     ("mount", MOUNT),
     ("toff", TOFF),
     ("vlat", VLAT),
+    ("squat", SQUAT),
 ];
 
 pub type StateVec = SVector<f64, N>;

@@ -2,19 +2,35 @@
 //! zero-velocity and zero-rate updates at stops.
 
 use super::row3;
-use crate::ekf::state::{ATT, BG, MOUNT, VEL};
+use crate::ekf::state::{ATT, BG, MOUNT, SQUAT, VEL};
 use crate::ekf::update::ScalarObs;
 use nalgebra::{Matrix3, Vector3};
 
+/// The suspension's pitch: the body pitches nose up by k·a when the vehicle speeds up at a
+/// (m/s², along its x axis), so its velocity V points below the x axis by that angle: its
+/// vertical component in the vehicle's axes (z down) is V·k·a.
+#[derive(Debug, Clone, Copy)]
+pub struct Squat {
+    /// k (rad per m/s²), as configured plus as estimated
+    pub rad_per_m_s2: f64,
+    /// a: the longitudinal acceleration in the vehicle's axes (m/s²)
+    pub accel_m_s2: f64,
+    /// k's error is a state ([`SQUAT`])
+    pub estimated: bool,
+}
+
 /// Non-holonomic constraint at a point `lever_b` (body) from the IMU: the velocity there in the
-/// vehicle's axes (`mount`: the estimated IMU-to-vehicle rotation M̂) has no lateral (y) or
-/// vertical (z) component. v_v = M̂ (Cᵀv + ω × l), δv_v = M̂ Cᵀ δv + M̂ Cᵀ [v×] ψ − M̂ [v_b×] δμ.
+/// vehicle's axes (`mount`: the estimated IMU-to-vehicle rotation M̂) has no lateral (y)
+/// component, and a vertical (z) one of V·k·a only (see [`Squat`]). v_v = M̂ (Cᵀv + ω × l),
+/// δv_v = M̂ Cᵀ δv + M̂ Cᵀ [v×] ψ − M̂ [v_b×] δμ; the vertical's expectation moves by V·a·δk.
+#[allow(clippy::too_many_arguments)]
 pub fn nhc(
     c_bn: &Matrix3<f64>,
     mount: &Matrix3<f64>,
     v_ned: &Vector3<f64>,
     w_b: &Vector3<f64>,
     lever_b: &Vector3<f64>,
+    squat: Squat,
     sigma_lat: f64,
     sigma_vert: f64,
 ) -> Vec<ScalarObs> {
@@ -35,7 +51,15 @@ pub fn nhc(
             for (k, col) in [1usize, 2].into_iter().enumerate() {
                 h.push((MOUNT.at(k), h_mount[(axis, col)]));
             }
-            ScalarObs { h, residual: -v_v[axis], r: sigma * sigma }
+            let mut expected = 0.0;
+            if axis == 2 {
+                // z = v_v,z − V·k·a: ∂z/∂δk = −V·a
+                expected = v_v.x * squat.rad_per_m_s2 * squat.accel_m_s2;
+                if squat.estimated {
+                    h.push((SQUAT.start, -v_v.x * squat.accel_m_s2));
+                }
+            }
+            ScalarObs { h, residual: expected - v_v[axis], r: sigma * sigma }
         })
         .collect()
 }
