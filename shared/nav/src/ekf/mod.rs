@@ -1,4 +1,4 @@
-//! The filter stage (paper sec. 5, extended): a 31-state error-state EKF over the strapdown's
+//! The filter stage (paper sec. 5, extended): a 32-state error-state EKF over the strapdown's
 //! states. It propagates the error estimate and its covariance with Φ = I + FΔt + F²Δt²/2,
 //! fuses GPS position/velocity (lever arm, correlated error state), baro height (bias state),
 //! magnetic heading (hard- and soft-iron states), and, for a car, the non-holonomic constraint
