@@ -9,7 +9,7 @@ use super::{Ekf, state};
 use crate::messages::InsState;
 use crate::types::GpsFix;
 use nalgebra::Vector3;
-use state::{ATT, GM, POS, SQUAT, TOFF, VEL, VLAT};
+use state::{ATT, GM, POS, TOFF, VEL, VLAT};
 use strapnav_earth::geodesy::wrap_pi;
 
 /// Consecutive disagreeing fixes before a known heading is reset.
@@ -55,8 +55,8 @@ impl Ekf {
 
     /// Set the heading error to `d_yaw` (rad), the velocity and position errors to the GPS's,
     /// each with its σ and no correlation left. `d_pos` is against the GPS less its correlated
-    /// error as the filter had it; that error goes back to its prior, as do the GPS time offset,
-    /// the velocity lag and the suspension's pitch, since the disagreement they had been explaining was the INS's (a wrong
+    /// error as the filter had it; that error goes back to its prior, as do the GPS time offset
+    /// and velocity lag, since the disagreement they had been explaining was the INS's (a wrong
     /// heading drives the INS away; taken partly for the GPS's slow error and a GPS stamped
     /// 0.8 s late, it stayed as a position error of metres for a minute after the reset).
     fn reset_heading(
@@ -77,10 +77,6 @@ impl Ekf {
         let (toff_sigma, vlat_sigma) = self.timing_sigmas();
         self.time_offset_s = 0.0;
         self.velocity_lag_s = 0.0;
-        // and so does the suspension's pitch, learnt from a constraint on a wrong velocity
-        self.squat_rad_per_m_s2 = self.cfg.nhc.pitch_per_accel_deg_s2.to_radians();
-        let squat_sigma =
-            if self.cfg.nhc.enabled { self.cfg.nhc.pitch_per_accel_sigma_deg_s2.to_radians() } else { 0.0 };
         let mut set = |i: usize, value: f64, sigma: f64| {
             self.x[i] = value;
             for j in 0..state::N {
@@ -94,7 +90,6 @@ impl Ekf {
         // and the velocity lag it drove go back to their priors too
         set(TOFF.start, 0.0, toff_sigma);
         set(VLAT.start, 0.0, vlat_sigma);
-        set(SQUAT.start, 0.0, squat_sigma);
         for k in 0..2 {
             set(GM.at(k), 0.0, gm_sigma[k]);
             set(VEL.at(k), d_vel[k], vel_sigma_m_s);
