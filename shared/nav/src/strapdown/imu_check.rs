@@ -1,7 +1,9 @@
 //! IMU channel checks: a channel at its rail (the configured full scale) or stuck (the same
 //! value sample after sample while the sensor's noise would move it) is not a measurement. It
-//! is held at its last good value, and the epoch is reported as held so that the filter's
-//! covariance grows by what the guess may cost and the solution flags the IMU.
+//! is held at the mean of its last good values (a single sample carries the engine's and the
+//! road's vibration, which held for seconds becomes degrees), and the epoch is reported as
+//! held so that the filter's covariance grows by what the guess may cost and the solution
+//! flags the IMU.
 
 use nalgebra::Vector3;
 
@@ -41,6 +43,10 @@ const EXTREME_RUN: u32 = 3;
 /// Samples before the extreme rule applies (the channel's range of values is learnt first).
 const EXTREME_AFTER_SAMPLES: u64 = 500;
 
+/// Weight of each new good value in the held value's running mean (about the last ten
+/// samples: 0.1 s at 100 Hz, shorter than a car's manoeuvres, longer than its vibration).
+const HOLD_MEAN_WEIGHT: f64 = 0.1;
+
 /// Per-channel run lengths and last good values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImuCheck {
@@ -51,7 +57,7 @@ pub struct ImuCheck {
     last_held: [bool; CHANNELS],
     /// repeats of the channel's current value (0: it just changed)
     run: [u32; CHANNELS],
-    /// the channel's last trusted value before its current run
+    /// the running mean of the channel's trusted values before its current run
     good: [f64; CHANNELS],
     /// the largest magnitude among the channel's trusted values
     max_abs: [f64; CHANNELS],
@@ -92,9 +98,11 @@ impl ImuCheck {
             if self.last[k].to_bits() == v[k].to_bits() {
                 self.run[k] = self.run[k].saturating_add(1);
             } else {
-                // the run that ended was a measurement unless it was held
+                // the run that ended was a measurement unless it was held: its `run + 1`
+                // samples enter the running mean
                 if !self.last_held[k] {
-                    self.good[k] = self.last[k];
+                    let keep = (1.0 - HOLD_MEAN_WEIGHT).powi(self.run[k].saturating_add(1).min(1_000) as i32);
+                    self.good[k] = self.last[k] + (self.good[k] - self.last[k]) * keep;
                     self.max_abs[k] = self.max_abs[k].max(self.last[k].abs());
                 }
                 self.run[k] = 0;
@@ -103,9 +111,16 @@ impl ImuCheck {
             let stuck = len >= self.limits.stuck_samples;
             let extreme = self.samples > EXTREME_AFTER_SAMPLES && len >= EXTREME_RUN && v[k].abs() > self.max_abs[k];
             let rail = self.range(k).is_some_and(|r| v[k].abs() >= r * RAIL_SHARE);
+            let was_held = self.last_held[k];
             self.last_held[k] = stuck || extreme || rail;
             if self.last_held[k] {
                 out[k] = self.good[k];
+                // a rail found by its repeats was passed on as measured for the run's first
+                // samples: this one takes their excess back, so that what the strapdown
+                // integrates over the run is the held value throughout
+                if extreme && !stuck && !rail && !was_held {
+                    out[k] -= f64::from(len - 1) * (v[k] - self.good[k]);
+                }
                 held |= 1 << k;
                 self.held_samples[k] += 1;
             }
@@ -138,13 +153,14 @@ mod tests {
     }
 
     #[test]
-    fn a_stuck_channel_is_held_at_its_last_good_value() {
+    fn a_stuck_channel_is_held_at_the_mean_of_its_last_good_values() {
         let mut c = ImuCheck::new(limits(None));
         for k in 0..10 {
             let (g, a) = noisy(k);
             assert_eq!(c.check(&g, &a).held, 0);
         }
-        let g_good = noisy(9).0;
+        // the running mean of the good values before the run
+        let g_good = (1..10).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * HOLD_MEAN_WEIGHT);
         let mut held = Vec::new();
         for k in 10..30 {
             let (mut g, a) = noisy(k);
@@ -152,7 +168,7 @@ mod tests {
             let out = c.check(&g, &a);
             held.push(out.held);
             if out.held != 0 {
-                assert_eq!(out.gyro.z, g_good.z, "held at the value before the run");
+                assert!((out.gyro.z - g_good).abs() < 1e-15, "held at the mean before the run");
                 assert_eq!(out.accel, a, "the other channels are measured");
             }
         }
@@ -174,7 +190,29 @@ mod tests {
         g2.x = 0.35;
         let out = c.check(&g2, &a2);
         assert_eq!(out.held, 1);
-        assert_eq!(out.gyro.x, g.x);
+        assert_eq!(out.gyro.x, g.x, "held at the only good value");
+    }
+
+    #[test]
+    fn a_rail_found_by_its_repeats_takes_back_what_its_first_samples_added() {
+        let mut c = ImuCheck::new(limits(None));
+        for k in 0..600 {
+            let (g, a) = noisy(k);
+            assert_eq!(c.check(&g, &a).held, 0);
+        }
+        let (mut sum, mut held) = (0.0, Vec::new());
+        for k in 600..610 {
+            let (mut g, a) = noisy(k);
+            g.z = 0.349; // a new extreme, repeated: the rail of an unknown range
+            let out = c.check(&g, &a);
+            sum += out.gyro.z;
+            held.push(out.held);
+        }
+        // the first two pass as measured, the third is held and takes them back
+        assert_eq!(held[..2], [0, 0]);
+        assert!(held[2..].iter().all(|&h| h == 1 << 2), "{held:?}");
+        let mean = (1..600).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * HOLD_MEAN_WEIGHT);
+        assert!((sum - 10.0 * mean).abs() < 1e-12, "integrated {sum} against {} held", 10.0 * mean);
     }
 
     #[test]
