@@ -12,7 +12,7 @@ mod vehicle;
 pub use derived::duration_ns;
 pub use filter::{EkfConfig, OutputConfig, PaperConfig, SupervisorConfig};
 pub use keys::Origin;
-pub use sensors::{BaroConfig, GpsConfig, ImuConfig, MagConfig};
+pub use sensors::{BaroConfig, GpsConfig, IMU_MODEL_KEYS, IMU_MODELS, ImuConfig, MagConfig};
 pub use vehicle::{AlignConfig, NhcConfig, ZuptConfig};
 
 use serde::{Deserialize, Serialize};
@@ -135,6 +135,19 @@ impl NavConfig {
             ConfigError::Parse { origin: format!("{origin}:{line}"), message: e.message().to_string() }
         })?;
         let lines = keys::key_lines(text);
+        let mut table = table;
+        // an IMU model gives the keys beside it that the file leaves out
+        if let Some(toml::Value::Table(imu)) = table.get_mut("imu")
+            && let Some(toml::Value::String(model)) = imu.get("model").cloned()
+        {
+            let preset = ImuConfig::of_model(&model).ok_or_else(|| ConfigError::Parse {
+                origin: format!("{origin}:{}: imu.model", keys::line_in(&lines, "imu.model")),
+                message: unknown_model(&model),
+            })?;
+            for (k, v) in model_values(&preset) {
+                imu.entry(k).or_insert(v);
+            }
+        }
         let c: NavConfig = keys::locate(toml::Value::Table(table)).map_err(|e| ConfigError::Parse {
             origin: format!("{origin}:{}: {}", keys::line_in(&lines, &e.key), e.key),
             message: e.message,
@@ -205,6 +218,12 @@ impl NavConfig {
             }
             let table = root.as_table_mut().ok_or_else(|| ConfigError::Invalid("not a table".into()))?;
             let (parent, leaf) = keys::parent_of(table, key).map_err(bad)?;
+            // an IMU model sets its keys (the overrides after it may change them again)
+            if key == "imu.model" {
+                let name = v.as_str().unwrap_or_default();
+                let preset = ImuConfig::of_model(name).ok_or_else(|| bad(unknown_model(name)))?;
+                parent.extend(model_values(&preset));
+            }
             parent.insert(leaf.to_string(), v);
         }
         let c: NavConfig = keys::locate(root).map_err(|e| {
@@ -224,6 +243,21 @@ impl NavConfig {
         })?;
         Ok(c)
     }
+}
+
+/// `imu.model`'s error for an unknown name.
+fn unknown_model(name: &str) -> String {
+    let near = (!name.is_empty())
+        .then(|| IMU_MODELS.iter().copied().find(|m| m.starts_with(name)))
+        .flatten()
+        .or_else(|| keys::nearest(name, IMU_MODELS.iter().copied()));
+    format!("unknown IMU model {name:?}{} (known: {})", keys::did_you_mean(near), IMU_MODELS.join(", "))
+}
+
+/// The values an IMU model sets ([`IMU_MODEL_KEYS`]).
+fn model_values(preset: &ImuConfig) -> Vec<(String, toml::Value)> {
+    let Ok(toml::Value::Table(t)) = toml::Value::try_from(preset) else { return Vec::new() };
+    IMU_MODEL_KEYS.iter().filter_map(|k| t.get(*k).map(|v| (k.to_string(), v.clone()))).collect()
 }
 
 /// Keys whose absence in the serialised form means `None` (so `--set` may create them), with
@@ -286,6 +320,36 @@ mod tests {
         assert!(e.starts_with("--set filter=papr: unknown value papr; did you mean paper?"), "{e}");
         let e = c.with_overrides(&["mag.declination_deg=east"]).unwrap_err().to_string();
         assert!(e.contains("expected a number in ° (default: none)"), "{e}");
+    }
+
+    #[test]
+    fn an_imu_model_sets_its_noise_and_later_keys_win() {
+        let mems = ImuConfig::of_model("consumer-mems").unwrap();
+        let c = NavConfig::default().with_overrides(&["imu.model=consumer-mems"]).unwrap();
+        assert_eq!(c.imu, mems);
+        assert_ne!(c.imu.gyro_bias_walk_deg_s_sqrt_s, NavConfig::default().imu.gyro_bias_walk_deg_s_sqrt_s);
+        // a key set after the model wins; the model's other keys stay
+        let c = NavConfig::default()
+            .with_overrides(&["imu.model=consumer-mems", "imu.gyro_white_deg_sqrt_s=[1e-3, 1e-3, 1e-3]"])
+            .unwrap();
+        assert_eq!(c.imu.gyro_white_deg_sqrt_s, [1e-3; 3]);
+        assert_eq!(c.imu.accel_white_m_s_sqrt_s, mems.accel_white_m_s_sqrt_s);
+        // back to the paper's
+        let c = c.with_overrides(&["imu.model=paper"]).unwrap();
+        assert_eq!(c.imu, ImuConfig::default());
+        // in a file, the keys beside the model win wherever they are written
+        let text = "[imu]\ngyro_white_deg_sqrt_s = [1e-3, 1e-3, 1e-3]\nmodel = \"consumer-mems\"\n";
+        let c = NavConfig::from_toml(text, "nav.toml").unwrap();
+        assert_eq!(c.imu.gyro_white_deg_sqrt_s, [1e-3; 3]);
+        assert_eq!(c.imu.gyro_bias_walk_deg_s_sqrt_s, mems.gyro_bias_walk_deg_s_sqrt_s);
+        // an unknown model: named, with the nearest and the known ones
+        let e = NavConfig::default().with_overrides(&["imu.model=consumer"]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("--set imu.model=consumer: unknown IMU model \"consumer\"; did you mean consumer-mems?"),
+            "{e}"
+        );
+        let e = NavConfig::from_toml("[imu]\nmodel = \"papr\"\n", "nav.toml").unwrap_err().to_string();
+        assert!(e.starts_with("nav.toml:2: imu.model: unknown IMU model \"papr\"; did you mean paper?"), "{e}");
     }
 
     #[test]

@@ -7,6 +7,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImuConfig {
+    /// Which sensor the stochastic model's defaults are of ([`IMU_MODELS`]): `paper` (the
+    /// paper's Tables 1 and 2: low-cost analog parts whose biases wander fast) or
+    /// `consumer-mems` (a BMI088 / ICM-42688 class part's datasheet noise, biases that wander
+    /// little). Setting it sets [`IMU_MODEL_KEYS`]; keys set after it (or beside it in a file)
+    /// win. The white noise is also taken from the data where it shows more
+    /// (`ekf.adapt_imu_noise`); `strapnav allan` measures a parked recording's.
+    pub model: String,
     /// Nominal rate (Hz): the first interval's length and the stale/gap thresholds.
     pub rate_hz: f64,
     /// How much later than the measurement its time stamp is (s): the logging or transport
@@ -166,9 +173,50 @@ pub struct MagConfig {
     pub dip_tolerance_deg: f64,
 }
 
+/// The IMU models `imu.model` names.
+pub const IMU_MODELS: [&str; 2] = ["paper", "consumer-mems"];
+
+/// The keys of `[imu]` an IMU model sets.
+pub const IMU_MODEL_KEYS: [&str; 7] = [
+    "gyro_white_deg_sqrt_s",
+    "gyro_bias_walk_deg_s_sqrt_s",
+    "accel_white_m_s_sqrt_s",
+    "accel_bias_walk_m_s2_sqrt_s",
+    "gyro_bias_sigma_rad_s",
+    "accel_bias_sigma_m_s2",
+    "gyro_scale_sigma",
+];
+
+impl ImuConfig {
+    /// The `[imu]` defaults of a model ([`IMU_MODELS`]); `None` for an unknown name.
+    pub fn of_model(model: &str) -> Option<Self> {
+        let paper = Self::default();
+        match model {
+            "paper" => Some(paper),
+            // datasheet white noise of today's consumer parts (BMI088 gyro 0.014 °/s/√Hz,
+            // accelerometer 175 µg/√Hz; ICM-42688 0.0028 °/s/√Hz, 70 µg/√Hz: the larger taken),
+            // bias instability of a few °/h and some 40 µg (random walks of 1e-4), turn-on
+            // biases of ±0.5 °/s and ±50 mg, scale factors within 2 %
+            "consumer-mems" => Some(Self {
+                model: model.to_string(),
+                gyro_white_deg_sqrt_s: [0.014; 3],
+                gyro_bias_walk_deg_s_sqrt_s: [1e-4; 3],
+                accel_white_m_s_sqrt_s: [1.7e-3; 3],
+                accel_bias_walk_m_s2_sqrt_s: [1e-4; 3],
+                gyro_bias_sigma_rad_s: 0.01,
+                accel_bias_sigma_m_s2: [0.05, 0.05, 0.1],
+                gyro_scale_sigma: [0.02; 3],
+                ..paper
+            }),
+            _ => None,
+        }
+    }
+}
+
 impl Default for ImuConfig {
     fn default() -> Self {
         Self {
+            model: "paper".to_string(),
             rate_hz: 100.0,
             latency_s: 0.0,
             max_gap_s: 0.1,

@@ -3,12 +3,15 @@
 // validation writes `!(x > 0.0)` on purpose: a NaN must fail it
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::{ConfigError, NavConfig};
+use super::{ConfigError, ImuConfig, NavConfig};
 
 impl NavConfig {
     /// Check values the core relies on.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |m: String| Err(ConfigError::Invalid(m));
+        if ImuConfig::of_model(&self.imu.model).is_none() {
+            return bad(format!("imu.model = {:?}: known models are {}", self.imu.model, super::IMU_MODELS.join(", ")));
+        }
         if !(self.imu.rate_hz > 0.0 && self.imu.rate_hz <= 10_000.0) {
             return bad(format!("imu.rate_hz = {} must be in (0, 10000]", self.imu.rate_hz));
         }
