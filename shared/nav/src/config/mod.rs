@@ -247,8 +247,10 @@ impl NavConfig {
 
 /// `imu.model`'s error for an unknown name.
 fn unknown_model(name: &str) -> String {
+    // a name's beginning is what a typo keeps: "consuer" is meant for consumer-mems
+    let head = |t: &str| t.chars().take(4).collect::<String>();
     let near = (!name.is_empty())
-        .then(|| IMU_MODELS.iter().copied().find(|m| m.starts_with(name)))
+        .then(|| IMU_MODELS.iter().copied().find(|m| m.starts_with(name) || head(m) == head(name)))
         .flatten()
         .or_else(|| keys::nearest(name, IMU_MODELS.iter().copied()));
     format!("unknown IMU model {name:?}{} (known: {})", keys::did_you_mean(near), IMU_MODELS.join(", "))
@@ -348,6 +350,8 @@ mod tests {
             e.starts_with("--set imu.model=consumer: unknown IMU model \"consumer\"; did you mean consumer-mems?"),
             "{e}"
         );
+        let e = NavConfig::default().with_overrides(&["imu.model=consuer"]).unwrap_err().to_string();
+        assert!(e.contains("did you mean consumer-mems?"), "{e}");
         let e = NavConfig::from_toml("[imu]\nmodel = \"papr\"\n", "nav.toml").unwrap_err().to_string();
         assert!(e.starts_with("nav.toml:2: imu.model: unknown IMU model \"papr\"; did you mean paper?"), "{e}");
     }
