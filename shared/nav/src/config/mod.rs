@@ -320,6 +320,8 @@ mod tests {
         assert!(e.starts_with("--set ekf.correction_delay_s=0: ekf.correction_delay_s = 0 must be in (0, 1]"), "{e}");
         let e = c.with_overrides(&["filter=papr"]).unwrap_err().to_string();
         assert!(e.starts_with("--set filter=papr: unknown value papr; did you mean paper?"), "{e}");
+        let e = c.with_overrides(&["nhc.pitch_per_accel_sigma_deg_s2=inf"]).unwrap_err().to_string();
+        assert!(e.starts_with("--set nhc.pitch_per_accel_sigma_deg_s2=inf: ") && e.contains("in [0, 2]"), "{e}");
         let e = c.with_overrides(&["mag.declination_deg=east"]).unwrap_err().to_string();
         assert!(e.contains("expected a number in ° (default: none)"), "{e}");
     }

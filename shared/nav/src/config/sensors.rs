@@ -11,7 +11,7 @@ pub struct ImuConfig {
     /// paper's Tables 1 and 2: low-cost analog parts whose biases wander fast) or
     /// `consumer-mems` (a BMI088 / ICM-42688 class part's datasheet noise, biases that wander
     /// little). Setting it sets [`IMU_MODEL_KEYS`]; keys set after it (or beside it in a file)
-    /// win. The white noise is also taken from the data where it shows more
+    /// win, and a `--set imu.model` replaces what a file gave them. The white noise is also taken from the data where it shows more
     /// (`ekf.adapt_imu_noise`); `strapnav allan` measures a parked recording's.
     pub model: String,
     /// Nominal rate (Hz): the first interval's length and the stale/gap thresholds.

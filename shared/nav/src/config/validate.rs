@@ -20,13 +20,20 @@ impl NavConfig {
         }
         if !(self.align.speed_sigmas >= 0.0
             && self.align.speed_allowance_max_m_s >= 0.0
-            && self.nhc.pitch_per_accel_deg_s2 >= 0.0
-            && self.nhc.pitch_per_accel_sigma_deg_s2 >= 0.0
             && self.nhc.slip_per_lateral_accel_deg_s2 >= 0.0)
         {
-            return bad("align.speed_sigmas, align.speed_allowance_max_m_s, nhc.pitch_per_accel_deg_s2, \
-                 nhc.pitch_per_accel_sigma_deg_s2 and nhc.slip_per_lateral_accel_deg_s2 must be ≥ 0"
+            return bad("align.speed_sigmas, align.speed_allowance_max_m_s and nhc.slip_per_lateral_accel_deg_s2 \
+                 must be ≥ 0"
                 .into());
+        }
+        for (key, v) in [
+            ("nhc.pitch_per_accel_deg_s2", self.nhc.pitch_per_accel_deg_s2),
+            ("nhc.pitch_per_accel_sigma_deg_s2", self.nhc.pitch_per_accel_sigma_deg_s2),
+        ] {
+            // a car pitches a fraction of a degree per m/s²: beyond 2 is not a car's
+            if !(0.0..=2.0).contains(&v) {
+                return bad(format!("{key} = {v} must be in [0, 2] (deg per m/s²)"));
+            }
         }
         if self.align.coarse_s > self.align.duration_s && self.align.duration_s > 0.0 {
             return bad(format!(

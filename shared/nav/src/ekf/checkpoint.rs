@@ -35,8 +35,9 @@ pub struct Checkpoint {
     /// The GPS velocity's lag estimate beyond the configured (s).
     #[serde(default)]
     pub velocity_lag_s: f64,
-    /// The suspension's pitch compliance, configured + estimated (rad per m/s²); absent in
-    /// an older checkpoint: as configured.
+    /// The suspension's pitch compliance, configured + estimated (rad per m/s²); `None`: as
+    /// configured. (A checkpoint of a filter with fewer states is refused by its covariance's
+    /// size and the filter starts afresh.)
     #[serde(default)]
     pub pitch_per_accel_rad_s2: Option<f64>,
     pub baro_bias_m: Option<f64>,

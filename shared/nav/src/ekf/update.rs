@@ -64,7 +64,8 @@ pub fn scalar_update(x: &mut StateVec, p: &mut Cov, obs: &ScalarObs, gate_sigma:
     }
     let nu = obs.residual - h_dot(&obs.h, x);
     let nis = nu * nu / s;
-    if nis > gate_sigma * gate_sigma {
+    // (a residual that is not a number is no measurement: refused as outside any gate)
+    if nis.is_nan() || nis > gate_sigma * gate_sigma {
         return Ok(Outcome::Rejected { nis });
     }
     let k = ph / s;

@@ -34,6 +34,11 @@ pub struct Checked {
     pub accel: Vector3<f64>,
     /// Channels held at this sample (bit k: [`CHANNEL_NAMES`]\[k\]); 0 when all measured.
     pub held: u8,
+    /// What the samples passed on as measured before a rail was recognised added beyond the
+    /// held value (rad/s and m/s², in sample units): the integration takes it back with this
+    /// sample (the held values above stay what they are, for everything else that reads them).
+    pub take_back_gyro: Vector3<f64>,
+    pub take_back_accel: Vector3<f64>,
 }
 
 /// A channel repeating a value beyond every value it gave before, this many samples in a row,
@@ -87,6 +92,7 @@ impl ImuCheck {
     pub fn check(&mut self, gyro: &Vector3<f64>, accel: &Vector3<f64>) -> Checked {
         let v = [gyro.x, gyro.y, gyro.z, accel.x, accel.y, accel.z];
         let mut out = v;
+        let mut take_back = [0.0; CHANNELS];
         let mut held = 0u8;
         let first = self.samples == 0;
         self.samples += 1;
@@ -107,7 +113,7 @@ impl ImuCheck {
                 }
                 self.run[k] = 0;
             }
-            let len = self.run[k] + 1;
+            let len = self.run[k].saturating_add(1);
             let stuck = len >= self.limits.stuck_samples;
             let extreme = self.samples > EXTREME_AFTER_SAMPLES && len >= EXTREME_RUN && v[k].abs() > self.max_abs[k];
             let rail = self.range(k).is_some_and(|r| v[k].abs() >= r * RAIL_SHARE);
@@ -116,17 +122,24 @@ impl ImuCheck {
             if self.last_held[k] {
                 out[k] = self.good[k];
                 // a rail found by its repeats was passed on as measured for the run's first
-                // samples: this one takes their excess back, so that what the strapdown
-                // integrates over the run is the held value throughout
-                if extreme && !stuck && !rail && !was_held {
-                    out[k] -= f64::from(len - 1) * (v[k] - self.good[k]);
+                // samples (those since the extreme rule applies): this one takes their excess
+                // back, so that what the strapdown integrates over the run is the held value
+                if extreme && !was_held {
+                    let passed = u64::from(len - 1).min(self.samples.saturating_sub(EXTREME_AFTER_SAMPLES + 1));
+                    take_back[k] = passed as f64 * (v[k] - self.good[k]);
                 }
                 held |= 1 << k;
                 self.held_samples[k] += 1;
             }
         }
         self.last = v;
-        Checked { gyro: Vector3::new(out[0], out[1], out[2]), accel: Vector3::new(out[3], out[4], out[5]), held }
+        Checked {
+            gyro: Vector3::new(out[0], out[1], out[2]),
+            accel: Vector3::new(out[3], out[4], out[5]),
+            held,
+            take_back_gyro: Vector3::new(take_back[0], take_back[1], take_back[2]),
+            take_back_accel: Vector3::new(take_back[3], take_back[4], take_back[5]),
+        }
     }
 
     /// The channels held so far, as "gz 200, ax 3" (empty when none).
@@ -205,8 +218,11 @@ mod tests {
             let (mut g, a) = noisy(k);
             g.z = 0.349; // a new extreme, repeated: the rail of an unknown range
             let out = c.check(&g, &a);
-            sum += out.gyro.z;
+            sum += out.gyro.z - out.take_back_gyro.z;
             held.push(out.held);
+            if out.held != 0 {
+                assert!(out.gyro.z.abs() < 0.1, "the held value itself is no spike: {}", out.gyro.z);
+            }
         }
         // the first two pass as measured, the third is held and takes them back
         assert_eq!(held[..2], [0, 0]);

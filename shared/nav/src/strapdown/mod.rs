@@ -426,8 +426,11 @@ impl Strapdown {
             if let (Some(pi), Some(m)) = (&mut self.pi, &self.mech) {
                 w_int += pi.correction(&m.state.q_bn, &f_b, self.stationary, dt);
             }
+            // a rail recognised late takes back what its first samples added (see ImuCheck)
+            let w_back = checked.take_back_gyro.component_div(&self.gyro_scale.add_scalar(1.0));
+            let f_back = checked.take_back_accel;
             if let Some(m) = &mut self.mech {
-                m.step(&Increment { dtheta: w_int * dt, dv: f_b * dt, dt }, &forcing);
+                m.step(&Increment { dtheta: (w_int - w_back) * dt, dv: (f_b - f_back) * dt, dt }, &forcing);
             }
             self.apply_due_outputs(t_ns);
         } else {
