@@ -24,6 +24,8 @@ pub struct Limits {
     pub accel_range_m_s2: Option<f64>,
     /// Run length of identical values that makes a channel stuck.
     pub stuck_samples: u32,
+    /// The IMU's nominal rate (Hz): the held value's mean spans [`HOLD_MEAN_S`] at it.
+    pub rate_hz: f64,
 }
 
 /// One sample after the checks.
@@ -48,9 +50,9 @@ const EXTREME_RUN: u32 = 3;
 /// Samples before the extreme rule applies (the channel's range of values is learnt first).
 const EXTREME_AFTER_SAMPLES: u64 = 500;
 
-/// Weight of each new good value in the held value's running mean (about the last ten
-/// samples: 0.1 s at 100 Hz, shorter than a car's manoeuvres, longer than its vibration).
-const HOLD_MEAN_WEIGHT: f64 = 0.1;
+/// Time constant of the held value's running mean (s): shorter than a car's manoeuvres,
+/// longer than its vibration's periods.
+pub const HOLD_MEAN_S: f64 = 0.1;
 
 /// Per-channel run lengths and last good values.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +66,8 @@ pub struct ImuCheck {
     run: [u32; CHANNELS],
     /// the running mean of the channel's trusted values before its current run
     good: [f64; CHANNELS],
+    /// each good sample's weight in that mean (from the rate and [`HOLD_MEAN_S`])
+    mean_weight: f64,
     /// the largest magnitude among the channel's trusted values
     max_abs: [f64; CHANNELS],
     /// samples with a channel held, per channel
@@ -72,7 +76,9 @@ pub struct ImuCheck {
 
 impl ImuCheck {
     pub fn new(limits: Limits) -> Self {
+        let rate = if limits.rate_hz.is_finite() && limits.rate_hz > 0.0 { limits.rate_hz } else { 100.0 };
         Self {
+            mean_weight: 1.0 - (-1.0 / (rate * HOLD_MEAN_S)).exp(),
             limits,
             samples: 0,
             last: [0.0; CHANNELS],
@@ -107,7 +113,7 @@ impl ImuCheck {
                 // the run that ended was a measurement unless it was held: its `run + 1`
                 // samples enter the running mean
                 if !self.last_held[k] {
-                    let keep = (1.0 - HOLD_MEAN_WEIGHT).powi(self.run[k].saturating_add(1).min(1_000) as i32);
+                    let keep = (1.0 - self.mean_weight).powi(self.run[k].saturating_add(1).min(100_000) as i32);
                     self.good[k] = self.last[k] + (self.good[k] - self.last[k]) * keep;
                     self.max_abs[k] = self.max_abs[k].max(self.last[k].abs());
                 }
@@ -157,7 +163,7 @@ mod tests {
     use super::*;
 
     fn limits(range: Option<f64>) -> Limits {
-        Limits { gyro_range_rad_s: range, accel_range_m_s2: None, stuck_samples: 5 }
+        Limits { gyro_range_rad_s: range, accel_range_m_s2: None, stuck_samples: 5, rate_hz: 100.0 }
     }
 
     fn noisy(k: u32) -> (Vector3<f64>, Vector3<f64>) {
@@ -173,7 +179,7 @@ mod tests {
             assert_eq!(c.check(&g, &a).held, 0);
         }
         // the running mean of the good values before the run
-        let g_good = (1..10).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * HOLD_MEAN_WEIGHT);
+        let g_good = (1..10).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * c.mean_weight);
         let mut held = Vec::new();
         for k in 10..30 {
             let (mut g, a) = noisy(k);
@@ -227,7 +233,7 @@ mod tests {
         // the first two pass as measured, the third is held and takes them back
         assert_eq!(held[..2], [0, 0]);
         assert!(held[2..].iter().all(|&h| h == 1 << 2), "{held:?}");
-        let mean = (1..600).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * HOLD_MEAN_WEIGHT);
+        let mean = (1..600).fold(noisy(0).0.z, |m, k| m + (noisy(k).0.z - m) * c.mean_weight);
         assert!((sum - 10.0 * mean).abs() < 1e-12, "integrated {sum} against {} held", 10.0 * mean);
     }
 

@@ -243,6 +243,7 @@ impl Strapdown {
                 gyro_range_rad_s: (c.gyro_range_deg_s > 0.0).then(|| c.gyro_range_deg_s.to_radians()),
                 accel_range_m_s2: (c.accel_range_m_s2 > 0.0).then_some(c.accel_range_m_s2),
                 stuck_samples: c.stuck_samples,
+                rate_hz: c.rate_hz,
             }),
             held_s: 0.0,
             imu_flagged_until_ns: None,
