@@ -171,6 +171,13 @@ pub fn solve(
         e.gps_velocity_latency_s,
         e.pitch_per_accel_deg_s2
     );
+    if e.mag_fused > 0 && e.mag_noise_ut.iter().any(|v| *v > 0.0) {
+        let [x, y, z] = e.mag_noise_ut;
+        say!(
+            "magnetometer: noise {x:.2}/{y:.2}/{z:.2} µT (x/y/z, from its readings: mag.adapt_noise; mag.noise_ut is the \
+             least it is weighted with)"
+        );
+    }
     if let Some(line) = clock_note(e.gps_time_offset_s) {
         say!("strapnav: note: {line}");
     }
@@ -268,6 +275,7 @@ fn faults_line(s: &strapnav_nav::PipelineStats) -> Option<String> {
         (e.baro_rebiased, "baro steps re-biased"),
         (e.height_reopened, "INS heights re-opened to the baro"),
         (e.mag_disturbed, "magnetic readings disturbed (WMM strength or dip)"),
+        (e.mag_imu_held, "magnetic readings left out while the IMU was distrusted"),
     ];
     let why: Vec<String> = causes.iter().filter(|(n, _)| *n > 0).map(|(n, what)| format!("{n} {what}")).collect();
     if why.is_empty() && s.flagged.iter().all(|&n| n == 0) {

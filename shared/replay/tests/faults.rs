@@ -222,3 +222,32 @@ fn a_magnetic_disturbance_is_flagged() {
     assert!(o.flagged_after_s.is_some_and(|t| t <= 1.0));
     assert!(o.faulty.2 <= 1.2 * o.clean.2 + 0.5);
 }
+
+#[test]
+fn a_magnetometer_erring_slowly_does_not_take_the_heading() {
+    // ±1.5 µT on the horizontal flux, wandering over 90 and 130 s: no state models it, the
+    // field's strength and dip hardly change (no fault to flag), and each fused reading is
+    // taken as independent. At one reading a second the heading holds; at ten (the sensor's
+    // rate) the filter believes it ten times over and the heading goes with it
+    let run = simulate(&drive(), 81);
+    let mut inputs = run.inputs.clone();
+    for i in inputs.iter_mut() {
+        if let Input::Mag(m) = i {
+            let t = m.t_ns as f64 / 1e9;
+            m.flux_ut.x += 1.5 * (std::f64::consts::TAU * t / 90.0).sin();
+            m.flux_ut.y += 1.5 * (std::f64::consts::TAU * t / 130.0).cos();
+        }
+    }
+    let yaw_rms = |cfg: &NavConfig| {
+        let (sol, _) = solve_inputs(&inputs, cfg, run.scenario.scenario.date);
+        let e: Vec<f64> = sol.iter().filter(|x| x.t_ns >= 360 * S).map(|x| errors(&run, x).2[2].to_degrees()).collect();
+        (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let at_default = yaw_rms(&NavConfig::default());
+    let mut fast = NavConfig::default();
+    fast.mag.max_rate_hz = 10.0;
+    let at_ten = yaw_rms(&fast);
+    eprintln!("magnetometer ±1.5 µT wandering: yaw RMS {at_default:.2}° at 1 Hz, {at_ten:.2}° at 10 Hz");
+    assert!(at_default < 1.5, "yaw RMS {at_default:.2}° (the error is ~4° of heading at its worst)");
+    assert!(at_ten > 2.0 * at_default, "at 10 Hz: {at_ten:.2}° against {at_default:.2}°");
+}

@@ -9,6 +9,7 @@ use strapnav_earth::{Geodetic, geodesy::wrap_pi};
 use strapnav_nav::mag_aiding::heading;
 use strapnav_nav::messages::Mode;
 use strapnav_nav::pipeline::Input;
+use strapnav_nav::ekf::state::SOFT;
 use strapnav_nav::{ImuSample, NavConfig};
 use strapnav_sim::Scenario;
 
@@ -187,19 +188,22 @@ fn a_stop_reached_during_an_outage_holds_the_car_still() {
     // the drift before the stop: velocity and position errors are correlated)
     let (moved, speed) = creep(&sol, 480.0, 499.0);
     assert!(moved < 0.5 && speed < 0.05, "parked in the outage: moved {moved:.2} m, speed {speed:.3} m/s");
-    // and the speed test's σ allowance is what makes it: here the INS speed at the stop is
-    // 0.23 m/s. With a stationary speed limit of 0.2 m/s the allowance still sees the stop;
-    // trusting the INS speed as if it were exact, the stop goes unseen and the solution
-    // drives away
+    // and the speed test's σ allowance is what makes it: with a stationary speed limit below
+    // the INS's speed when the car stopped (its error after 24 s without GPS), the allowance
+    // still sees the stop; trusting the INS speed as if it were exact, the stop goes unseen
+    // and the solution drives away
+    let at_stop = creep(&sol, 474.0, 474.5).1;
+    assert!(at_stop > 0.05, "the INS speed when the car stopped: {at_stop:.3} m/s (a test that can tell)");
+    let limit = at_stop / 2.0;
     let tight = |speed_sigmas: f64| {
         let mut c = NavConfig::default();
-        c.align.speed_max_m_s = 0.2;
+        c.align.speed_max_m_s = limit;
         c.align.speed_sigmas = speed_sigmas;
         creep(&solve(&run, &c).0, 480.0, 499.0).0
     };
     let (with, without) = (tight(NavConfig::default().align.speed_sigmas), tight(0.0));
-    assert!(with < 0.5, "a 0.2 m/s limit with the σ allowance: moved {with:.2} m");
-    assert!(without > 3.0, "a 0.2 m/s limit without the σ allowance: moved {without:.2} m");
+    assert!(with < 0.5, "a {limit:.2} m/s limit with the σ allowance: moved {with:.2} m");
+    assert!(without > 3.0, "a {limit:.2} m/s limit without the σ allowance: moved {without:.2} m");
 }
 
 #[test]
@@ -245,20 +249,30 @@ fn the_magnetometer_soft_iron_is_learned_while_driving() {
     let truth = [(soft[0][0] - soft[1][1]) / 2.0 / scale, soft[0][1] / scale];
     let run = simulate(&s, 91);
     let mut p = strapnav_nav::pipeline::Pipeline::new(&NavConfig::default(), s.scenario.date).unwrap();
+    let sigma = |p: &strapnav_nav::pipeline::Pipeline| -> [f64; 2] {
+        let c = p.ekf().covariance();
+        std::array::from_fn(|k| c[(SOFT.at(k), SOFT.at(k))].sqrt())
+    };
     let mut parked = None;
     for i in &run.inputs {
         p.push(i);
         p.take_solutions();
         // at the end of the alignment nothing is known: parked, one heading shows no soft iron
         if parked.is_none() && i.t_ns() >= 359_000_000_000 {
-            parked = Some(p.ekf().soft_iron_estimate());
+            parked = Some((p.ekf().soft_iron_estimate(), sigma(&p)));
         }
     }
-    let parked = parked.unwrap();
-    let learned = p.ekf().soft_iron_estimate();
+    let (parked, parked_sigma) = parked.unwrap();
+    let (learned, learned_sigma) = (p.ekf().soft_iron_estimate(), sigma(&p));
+    let prior = NavConfig::default().mag.soft_iron_sigma;
     for k in 0..2 {
-        assert!(parked[k].abs() < 0.3 * truth[k].abs(), "parked {parked:?}, truth {truth:?}");
+        // parked: its σ is still the prior's, the estimate well inside it (what moved it is
+        // its correlation with the heading, not a second heading)
+        assert!(parked_sigma[k] > 0.8 * prior, "parked σ {parked_sigma:?}, prior {prior}");
+        assert!(parked[k].abs() < 0.3 * prior, "parked {parked:?}, prior σ {prior}, truth {truth:?}");
+        // driven: learned within 30 %, its σ a fraction of the prior's
         assert!((learned[k] - truth[k]).abs() < 0.3 * truth[k].abs(), "learned {learned:?}, truth {truth:?}");
+        assert!(learned_sigma[k] < 0.3 * prior, "learned σ {learned_sigma:?}, prior {prior}");
     }
 }
 

@@ -138,18 +138,25 @@ pub struct MagConfig {
     /// delay of a recording (a recorded car's IMU log: 0.25 s). Subtracted from the stamps of
     /// recorded data (dataset sources, `solve`) before anything else sees them.
     pub latency_s: f64,
-    /// Heading 1-σ of one fused sample (deg), what is left once the residual hard and soft
-    /// iron are filter states: the sensor's noise and the tilt error's lever (tan dip × tilt).
-    /// The TCM2-50 gives 1.0° level. Without the soft-iron states the residual is a slowly
-    /// varying 1–2° that turns with the heading, and fused at 1 Hz as if white it needs
-    /// σ ≈ 4–5° to carry no more information than it has.
+    /// Heading 1-σ (deg) when the magnetometer is fused as a heading (the `paper` filter, or
+    /// `fuse_vector = false`): the compass's own accuracy. The TCM2-50 gives 1.0° level.
+    /// Without the soft-iron states the residual is a slowly varying 1–2° that turns with the
+    /// heading, and fused at 1 Hz as if white it needs σ ≈ 4–5° to carry no more information
+    /// than it has.
     pub heading_sigma_deg: f64,
     /// Fuse the calibrated flux as a 3-D vector (each body axis against the World Magnetic
     /// Model's field turned into the body) rather than as a heading: the vector also carries
-    /// roll and pitch. Each axis is weighted as the heading is: 1-σ = the horizontal field ×
-    /// `heading_sigma_deg` (20 µT × 1° = 0.35 µT). Closed-loop filter only: the `paper`
-    /// filter fuses the heading, as the paper does.
+    /// roll and pitch. The slow errors (residual hard and soft iron) are filter states, so each
+    /// reading is weighted by its noise alone (`noise_ut`, `adapt_noise`). Closed-loop filter
+    /// only: the `paper` filter fuses the heading, as the paper does.
     pub fuse_vector: bool,
+    /// 1-σ of one reading's noise on each axis (µT), the least a fused vector is weighted
+    /// with: the TCM2-50 reads the field to ±0.2 µT.
+    pub noise_ut: f64,
+    /// Weight the vector by the noise the readings themselves show (their second differences,
+    /// over about 30 s) where it is larger than `noise_ut`: an engine's currents, a vibrating
+    /// mount.
+    pub adapt_noise: bool,
     /// Declination (deg, east positive); `None`: World Magnetic Model at the dataset's place and date.
     pub declination_deg: Option<f64>,
     /// Hard/soft-iron calibration (Gebre-Egziabher ellipsoid fit): m_cal = soft · (m − hard).
@@ -164,7 +171,11 @@ pub struct MagConfig {
     /// Its 1-σ (fraction of the field).
     pub soft_iron_sigma: f64,
     pub gate_sigma: f64,
-    /// Fuse at most this often (Hz).
+    /// Fuse at most this often (Hz): readings in between are skipped (the noise estimate
+    /// still sees them). A magnetometer's errors that are no filter state change slowly (a
+    /// load's current, the field's local anomaly), and each fused reading is taken as
+    /// independent: fused at 10 Hz, a ±1.5 µT error wandering over 1.5 min turned the heading
+    /// 26° during the alignment (at 1 Hz: 1.1° RMS).
     pub max_rate_hz: f64,
     /// The calibrated field's strength may differ from the World Magnetic Model's by this
     /// fraction, and its dip by this angle (deg), before the field is taken as disturbed
@@ -286,6 +297,8 @@ impl Default for MagConfig {
             latency_s: 0.0,
             heading_sigma_deg: 1.0,
             fuse_vector: true,
+            noise_ut: 0.2,
+            adapt_noise: true,
             declination_deg: None,
             hard_iron_ut: [0.0; 3],
             soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],

@@ -108,6 +108,7 @@ impl NavConfig {
             ("mag.heading_sigma_deg", self.mag.heading_sigma_deg),
             ("mag.gate_sigma", self.mag.gate_sigma),
             ("mag.max_rate_hz", self.mag.max_rate_hz),
+            ("mag.noise_ut", self.mag.noise_ut),
             ("nhc.sigma_lateral_m_s", self.nhc.sigma_lateral_m_s),
             ("nhc.sigma_vertical_m_s", self.nhc.sigma_vertical_m_s),
             ("zupt.velocity_sigma_m_s", self.zupt.velocity_sigma_m_s),

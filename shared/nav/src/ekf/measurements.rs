@@ -258,13 +258,24 @@ impl Ekf {
         if !mc.enabled {
             return Ok(());
         }
+        let calibrated = self.mag_cal.apply(&m.flux_ut);
+        // (before the estimated iron comes out: its estimate's steps are not the sensor's noise)
+        self.mag_noise.on_reading(m.t_ns, &calibrated);
+        let m_cal = aiding::mag::undistort(&(calibrated - self.mag_bias), &self.mag_soft);
+        if s.faults.contains(Faults::IMU) {
+            // the attitude is the strapdown's guess (a gap bridged, a channel held), its error
+            // no white walk the filter's model describes: the flux would turn it by gains
+            // computed for one, and cost the heading more than it gives (measured: a 5 s gap,
+            // worst yaw 0.33° without, 1.7° with the flux at 1 Hz; every channel railed 2 s,
+            // 0.42° against 0.60°). After the IMU is back the flux is fused again.
+            self.stats.mag_imu_held += 1;
+            return Ok(());
+        }
         let min_gap = (1e9 / mc.max_rate_hz) as i64;
         if self.last_mag_ns.is_some_and(|t| m.t_ns - t < min_gap - 1_000) {
             return Ok(());
         }
         self.last_mag_ns = Some(m.t_ns);
-        let m_hard = self.mag_cal.apply(&m.flux_ut) - self.mag_bias;
-        let m_cal = aiding::mag::undistort(&m_hard, &self.mag_soft);
         if self.field_disturbed(&s, &m_cal, &field) {
             self.stats.mag_disturbed += 1;
             self.faults.mag_until_ns = Some(m.t_ns + FAULT_FLAG_HOLD_NS);
@@ -272,8 +283,9 @@ impl Ekf {
         }
         let estimated = aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron };
         let obs = if mc.fuse_vector && self.cfg.filter == crate::config::FilterKind::Eskf {
-            let sigma_ut = field.b_ned_ut.xy().norm() * mc.heading_sigma_deg.to_radians();
-            aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, sigma_ut, estimated)
+            let measured = self.mag_noise.sigma_ut().filter(|_| mc.adapt_noise);
+            let sigma_ut = measured.map_or(Vector3::repeat(mc.noise_ut), |s| s.sup(&Vector3::repeat(mc.noise_ut)));
+            aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, &sigma_ut, estimated)
         } else {
             let sigma_rad = mc.heading_sigma_deg.to_radians();
             aiding::mag::heading_obs(&s.q_bn, &m_cal, &field.b_ned_ut, self.declination(), sigma_rad, estimated)

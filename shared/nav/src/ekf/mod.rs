@@ -18,6 +18,7 @@ pub mod aiding;
 pub mod checkpoint;
 mod course;
 mod faults;
+pub mod mag_noise;
 mod measurements;
 pub mod model;
 pub mod sparse;
@@ -90,6 +91,8 @@ pub struct EkfStats {
     pub baro_rebiased: u64,
     /// magnetometer readings whose field strength or dip is off the World Magnetic Model
     pub mag_disturbed: u64,
+    /// magnetometer readings not fused while the IMU was distrusted (its attitude a guess)
+    pub mag_imu_held: u64,
     /// INS height found wrong (baro rejected for long, GPS height agreeing with the baro):
     /// its variance opened to the barometer
     pub height_reopened: u64,
@@ -105,6 +108,8 @@ pub struct EkfStats {
     /// the suspension's pitch per m/s² of longitudinal acceleration (deg per m/s²), as
     /// configured plus as estimated
     pub pitch_per_accel_deg_s2: f64,
+    /// the magnetometer's noise as its readings show it (µT per axis; 0: none measured)
+    pub mag_noise_ut: [f64; 3],
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -227,6 +232,8 @@ pub struct Ekf {
     baro_bias: Option<f64>,
     field: Option<MagneticField>,
     last_mag_ns: Option<i64>,
+    /// the magnetometer's white noise as its readings show it
+    mag_noise: mag_noise::MagNoise,
     last_gps_ns: Option<i64>,
     consecutive_gps_rejections: u32,
     /// event time of the first of the current run of rejected fixes
@@ -284,6 +291,7 @@ impl Ekf {
             baro_bias: None,
             field: None,
             last_mag_ns: None,
+            mag_noise: mag_noise::MagNoise::default(),
             last_gps_ns: None,
             consecutive_gps_rejections: 0,
             first_gps_rejection_ns: None,
@@ -756,6 +764,7 @@ impl Ekf {
         self.stats.gps_time_offset_s = self.time_offset_s;
         self.stats.gps_velocity_latency_s = self.velocity_lag_s;
         self.stats.pitch_per_accel_deg_s2 = self.squat_rad_per_m_s2.to_degrees();
+        self.stats.mag_noise_ut = self.mag_noise.sigma_ut().map_or([0.0; 3], Into::into);
         self.stats.mounting_deg = {
             let (r, p, y) = self.mount.euler_angles();
             [r, p, y].map(f64::to_degrees)

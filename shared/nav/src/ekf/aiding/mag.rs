@@ -89,14 +89,15 @@ pub fn heading_obs(
 }
 
 /// The calibrated flux `m_cal` (body, µT, nominal hard and soft iron out) as three
-/// observations against the field `b_ned` turned into the body by the nominal attitude:
-/// m = S(Cᵀ(I − [ψ×])B) + δb, so ∂m/∂ψ = S Cᵀ[B×], ∂m/∂δb = I, ∂m/∂soft numerically. None when
-/// the reading is far from the Earth's field.
+/// observations (each axis weighted by its noise's 1-σ `sigma_ut`) against the field `b_ned`
+/// turned into the body by the nominal attitude: m = S(Cᵀ(I − [ψ×])B) + δb, so
+/// ∂m/∂ψ = S Cᵀ[B×], ∂m/∂δb = I, ∂m/∂soft numerically. None when the reading is far from the
+/// Earth's field.
 pub fn vector_obs(
     q_bn: &UnitQuaternion<f64>,
     m_cal: &Vector3<f64>,
     b_ned: &Vector3<f64>,
-    sigma_ut: f64,
+    sigma_ut: &Vector3<f64>,
     estimated: Estimated,
 ) -> Option<Vec<ScalarObs>> {
     if !near_earth_field(m_cal, b_ned) {
@@ -123,7 +124,7 @@ pub fn vector_obs(
                 if estimated.soft_iron {
                     h.extend(d_soft.iter().enumerate().map(|(k, d)| (SOFT.at(k), d[i])));
                 }
-                ScalarObs { h, residual: m_cal[i] - predicted[i], r: sigma_ut * sigma_ut }
+                ScalarObs { h, residual: m_cal[i] - predicted[i], r: sigma_ut[i] * sigma_ut[i] }
             })
             .collect(),
     )
@@ -141,7 +142,8 @@ mod tests {
         // the true attitude (I + [ψ×]) C, its reading, fused against the nominal one
         let q_true = UnitQuaternion::from_scaled_axis(psi) * q;
         let m = q_true.inverse() * b_ned;
-        let obs = vector_obs(&q, &m, &b_ned, 0.35, Estimated { hard_iron: true, soft_iron: true }).unwrap();
+        let obs =
+            vector_obs(&q, &m, &b_ned, &Vector3::repeat(0.35), Estimated { hard_iron: true, soft_iron: true }).unwrap();
         for o in &obs {
             let predicted: f64 =
                 o.h.iter().filter(|(i, _)| ATT.range().contains(i)).map(|(i, a)| a * psi[i - ATT.start]).sum();
@@ -151,7 +153,10 @@ mod tests {
             assert!((o.residual - predicted).abs() < second_order, "{} vs {predicted}", o.residual);
         }
         // a reading far from the Earth's field says nothing
-        assert!(vector_obs(&q, &(m * 3.0), &b_ned, 0.35, Estimated { hard_iron: true, soft_iron: true }).is_none());
+        assert!(
+            vector_obs(&q, &(m * 3.0), &b_ned, &Vector3::repeat(0.35), Estimated { hard_iron: true, soft_iron: true })
+                .is_none()
+        );
     }
 
     #[test]

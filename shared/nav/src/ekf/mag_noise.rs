@@ -1,0 +1,130 @@
+//! The magnetometer's white noise as its readings show it: the second difference of three
+//! evenly spaced readings, m(k) − 2 m(k−1) + m(k−2), has variance 6σ² for white noise σ,
+//! whereas the field a turning car sees changes smoothly between readings (at 18 °/s and
+//! 10 Hz its second difference is about 0.05 µT of 50 µT; its first difference would be 0.8
+//! µT). Averaged over about half a minute of readings. Pure: the filter feeds it every reading.
+
+use nalgebra::Vector3;
+
+/// How long the running mean of the squared second differences spans (s).
+pub const MAG_NOISE_AVERAGING_S: f64 = 30.0;
+/// Readings further apart than this (s) are not a sequence: the estimate starts again from
+/// the next three (and a magnetometer slower than 4 Hz gets no estimate: `mag.noise_ut` alone).
+const MAX_READING_GAP_S: f64 = 0.25;
+/// The two intervals of a second difference must agree within this fraction (else a missed
+/// reading would count the field's change as noise).
+const EVEN_SPACING: f64 = 0.1;
+
+#[derive(Debug, Clone, Default)]
+pub struct MagNoise {
+    /// The last two readings: (event time ns, flux µT).
+    last: [Option<(i64, Vector3<f64>)>; 2],
+    /// Running mean of the squared second differences per axis (µT²).
+    mean_d2: Option<Vector3<f64>>,
+}
+
+impl MagNoise {
+    /// A reading at `t_ns` (calibrated flux, body, µT).
+    pub fn on_reading(&mut self, t_ns: i64, m: &Vector3<f64>) {
+        if !m.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let [a, b] = self.last;
+        if let (Some((t2, m2)), Some((t1, m1))) = (a, b) {
+            let (dt1, dt2) = (crate::time::dt_s(t2, t1), crate::time::dt_s(t1, t_ns));
+            if dt1 > 0.0 && dt2 > 0.0 && dt1.max(dt2) <= MAX_READING_GAP_S && (dt1 - dt2).abs() <= EVEN_SPACING * dt1 {
+                let d2 = (m - 2.0 * m1 + m2).map(|v| v * v);
+                let gain = (dt2 / MAG_NOISE_AVERAGING_S).min(1.0);
+                self.mean_d2 = Some(match self.mean_d2 {
+                    Some(mean) => mean + (d2 - mean) * gain,
+                    None => d2,
+                });
+            }
+        }
+        let gap = b.is_none_or(|(t1, _)| {
+            let dt = crate::time::dt_s(t1, t_ns);
+            !(dt > 0.0 && dt <= MAX_READING_GAP_S)
+        });
+        self.last = if gap { [None, Some((t_ns, *m))] } else { [b, Some((t_ns, *m))] };
+    }
+
+    /// The white noise's 1-σ per axis (µT), once a second difference has been seen.
+    pub fn sigma_ut(&self) -> Option<Vector3<f64>> {
+        self.mean_d2.map(|d| d.map(|v| (v / 6.0).sqrt()))
+    }
+
+    /// Start again (a new alignment, another sensor).
+    pub fn clear(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Restore the running mean a checkpoint kept (`None`: nothing measured yet).
+    pub fn restore(&mut self, sigma_ut: Option<[f64; 3]>) {
+        self.clear();
+        self.mean_d2 = sigma_ut.map(|s| Vector3::from(s).map(|v| 6.0 * v * v));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// A small deterministic normal generator (Box–Muller over a linear congruential stream).
+    struct Normal(u64);
+    impl Normal {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+        fn sample(&mut self) -> f64 {
+            let (u, v) = (self.uniform(), self.uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        }
+    }
+
+    #[test]
+    fn recovers_the_white_noise_of_a_turning_car() {
+        // 10 Hz readings of a 50 µT field while the car turns at 15 °/s, then stops, with
+        // 0.1 µT of white noise on each axis
+        let b_ned = Vector3::new(24.0, 3.0, -44.0);
+        let mut rng = Normal(7);
+        let mut est = MagNoise::default();
+        for k in 0..3000 {
+            let t = k as f64 * 0.1;
+            let yaw = if t < 150.0 { (15.0 * t).to_radians() } else { 150.0 * 15f64.to_radians() };
+            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw).inverse() * b_ned
+                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.1;
+            est.on_reading((t * 1e9) as i64, &m);
+        }
+        let s = est.sigma_ut().unwrap();
+        for k in 0..3 {
+            assert!((s[k] - 0.1).abs() < 0.015, "axis {k}: {} µT measured, 0.1 simulated", s[k]);
+        }
+        // the same turn without noise: what is measured is the turn's, well below the noise
+        let mut quiet = MagNoise::default();
+        for k in 0..1500 {
+            let t = k as f64 * 0.1;
+            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned;
+            quiet.on_reading((t * 1e9) as i64, &m);
+        }
+        assert!(quiet.sigma_ut().unwrap().max() < 0.02, "{:?}", quiet.sigma_ut());
+    }
+
+    #[test]
+    fn a_missed_reading_is_not_noise() {
+        // turning at 15 °/s: a reading missed makes one interval twice the other; the field's
+        // change over it must not count
+        let b_ned = Vector3::new(24.0, 3.0, -44.0);
+        let mut est = MagNoise::default();
+        for k in (0..600).filter(|k| k % 7 != 3) {
+            let t = k as f64 * 0.1;
+            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned;
+            est.on_reading((t * 1e9) as i64, &m);
+        }
+        assert!(est.sigma_ut().unwrap().max() < 0.02, "{:?}", est.sigma_ut());
+        // a gap starts the sequence again; bad numbers are ignored
+        est.on_reading(i64::MAX / 2, &Vector3::new(f64::NAN, 0.0, 0.0));
+        assert!(est.sigma_ut().unwrap().max() < 0.02);
+    }
+}
