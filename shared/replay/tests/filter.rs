@@ -6,10 +6,10 @@ mod common;
 use common::*;
 use strapnav_earth::magnetic::magnetic_field;
 use strapnav_earth::{Geodetic, geodesy::wrap_pi};
+use strapnav_nav::ekf::state::SOFT;
 use strapnav_nav::mag_aiding::heading;
 use strapnav_nav::messages::Mode;
 use strapnav_nav::pipeline::Input;
-use strapnav_nav::ekf::state::SOFT;
 use strapnav_nav::{ImuSample, NavConfig};
 use strapnav_sim::Scenario;
 
