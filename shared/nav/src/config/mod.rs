@@ -327,6 +327,24 @@ mod tests {
     }
 
     #[test]
+    fn every_imu_model_names_itself_and_sets_only_its_keys() {
+        let default = toml::Value::try_from(ImuConfig::default()).unwrap();
+        for name in IMU_MODELS {
+            let m = ImuConfig::of_model(name).unwrap();
+            assert_eq!(m.model, name);
+            // what differs from the defaults is among the keys a model sets
+            let v = toml::Value::try_from(&m).unwrap();
+            for (k, x) in v.as_table().unwrap() {
+                assert!(
+                    k == "model" || IMU_MODEL_KEYS.contains(&k.as_str()) || default.get(k) == Some(x),
+                    "{name}: {k}"
+                );
+            }
+        }
+        assert!(ImuConfig::of_model("bmi088").is_none());
+    }
+
+    #[test]
     fn an_imu_model_sets_its_noise_and_later_keys_win() {
         let mems = ImuConfig::of_model("consumer-mems").unwrap();
         let c = NavConfig::default().with_overrides(&["imu.model=consumer-mems"]).unwrap();

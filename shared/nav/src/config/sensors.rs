@@ -184,8 +184,37 @@ pub struct MagConfig {
     pub dip_tolerance_deg: f64,
 }
 
+/// The IMU models `imu.model` names, each with its `[imu]` defaults.
+const MODELS: [(&str, fn() -> ImuConfig); 2] = [("paper", ImuConfig::default), ("consumer-mems", consumer_mems)];
+
 /// The IMU models `imu.model` names.
-pub const IMU_MODELS: [&str; 2] = ["paper", "consumer-mems"];
+pub const IMU_MODELS: [&str; MODELS.len()] = {
+    let mut names = [""; MODELS.len()];
+    let mut k = 0;
+    while k < MODELS.len() {
+        names[k] = MODELS[k].0;
+        k += 1;
+    }
+    names
+};
+
+/// Datasheet white noise of today's consumer parts (BMI088 gyro 0.014 °/s/√Hz, accelerometer
+/// 175 µg/√Hz; ICM-42688 0.0028 °/s/√Hz, 70 µg/√Hz: the larger taken), bias instability of a
+/// few °/h and some 40 µg (random walks of 1e-4), turn-on biases of ±0.5 °/s and ±50 mg, scale
+/// factors within 2 %.
+fn consumer_mems() -> ImuConfig {
+    ImuConfig {
+        model: "consumer-mems".to_string(),
+        gyro_white_deg_sqrt_s: [0.014; 3],
+        gyro_bias_walk_deg_s_sqrt_s: [1e-4; 3],
+        accel_white_m_s_sqrt_s: [1.7e-3; 3],
+        accel_bias_walk_m_s2_sqrt_s: [1e-4; 3],
+        gyro_bias_sigma_rad_s: 0.01,
+        accel_bias_sigma_m_s2: [0.05, 0.05, 0.1],
+        gyro_scale_sigma: [0.02; 3],
+        ..ImuConfig::default()
+    }
+}
 
 /// The keys of `[imu]` an IMU model sets.
 pub const IMU_MODEL_KEYS: [&str; 7] = [
@@ -201,26 +230,7 @@ pub const IMU_MODEL_KEYS: [&str; 7] = [
 impl ImuConfig {
     /// The `[imu]` defaults of a model ([`IMU_MODELS`]); `None` for an unknown name.
     pub fn of_model(model: &str) -> Option<Self> {
-        let paper = Self::default();
-        match model {
-            "paper" => Some(paper),
-            // datasheet white noise of today's consumer parts (BMI088 gyro 0.014 °/s/√Hz,
-            // accelerometer 175 µg/√Hz; ICM-42688 0.0028 °/s/√Hz, 70 µg/√Hz: the larger taken),
-            // bias instability of a few °/h and some 40 µg (random walks of 1e-4), turn-on
-            // biases of ±0.5 °/s and ±50 mg, scale factors within 2 %
-            "consumer-mems" => Some(Self {
-                model: model.to_string(),
-                gyro_white_deg_sqrt_s: [0.014; 3],
-                gyro_bias_walk_deg_s_sqrt_s: [1e-4; 3],
-                accel_white_m_s_sqrt_s: [1.7e-3; 3],
-                accel_bias_walk_m_s2_sqrt_s: [1e-4; 3],
-                gyro_bias_sigma_rad_s: 0.01,
-                accel_bias_sigma_m_s2: [0.05, 0.05, 0.1],
-                gyro_scale_sigma: [0.02; 3],
-                ..paper
-            }),
-            _ => None,
-        }
+        MODELS.iter().find(|(name, _)| *name == model).map(|(_, defaults)| defaults())
     }
 }
 
