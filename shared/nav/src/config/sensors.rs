@@ -184,8 +184,11 @@ pub struct MagConfig {
     pub dip_tolerance_deg: f64,
 }
 
+/// An IMU model: its name and its `[imu]` defaults.
+type Model = (&'static str, fn() -> ImuConfig);
+
 /// The IMU models `imu.model` names, each with its `[imu]` defaults.
-const MODELS: [(&str, fn() -> ImuConfig); 2] = [("paper", ImuConfig::default), ("consumer-mems", consumer_mems)];
+const MODELS: [Model; 2] = [("paper", ImuConfig::default), ("consumer-mems", consumer_mems)];
 
 /// The IMU models `imu.model` names.
 pub const IMU_MODELS: [&str; MODELS.len()] = {
