@@ -327,6 +327,16 @@ mod tests {
     }
 
     #[test]
+    fn an_infinite_noise_is_refused_by_its_key() {
+        for key in ["mag.noise_ut", "baro.noise_m", "nhc.sigma_lateral_m_s"] {
+            let e = NavConfig::default().with_overrides(&[&format!("{key}=inf")]).unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains("finite"), "{e}");
+        }
+        // where infinite means "never", it stays allowed
+        assert!(NavConfig::default().with_overrides(&["gps.reanchor_after_s=inf"]).is_ok());
+    }
+
+    #[test]
     fn every_imu_model_names_itself_and_sets_only_its_keys() {
         let default = toml::Value::try_from(ImuConfig::default()).unwrap();
         for name in IMU_MODELS {

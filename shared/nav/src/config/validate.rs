@@ -136,6 +136,28 @@ impl NavConfig {
                 return bad(format!("{name} = {v} must be > 0"));
             }
         }
+        // a 1-σ that is infinite makes every update of its sensor a failed one (elsewhere, as
+        // for a gate or a time limit, an infinite value means "never")
+        let sigmas = [
+            ("baro.noise_m", self.baro.noise_m),
+            ("mag.heading_sigma_deg", self.mag.heading_sigma_deg),
+            ("mag.noise_ut", self.mag.noise_ut),
+            ("nhc.sigma_lateral_m_s", self.nhc.sigma_lateral_m_s),
+            ("nhc.sigma_vertical_m_s", self.nhc.sigma_vertical_m_s),
+            ("zupt.velocity_sigma_m_s", self.zupt.velocity_sigma_m_s),
+            ("zupt.rate_sigma_deg_s", self.zupt.rate_sigma_deg_s),
+            ("gps.default_hacc_m", self.gps.default_hacc_m),
+            ("gps.default_vacc_m", self.gps.default_vacc_m),
+            ("gps.default_sacc_m_s", self.gps.default_sacc_m_s),
+            ("imu.hold_rate_sigma_deg_s", self.imu.hold_rate_sigma_deg_s),
+            ("imu.hold_accel_sigma_m_s2", self.imu.hold_accel_sigma_m_s2),
+            ("align.course_heading_sigma_deg", self.align.course_heading_sigma_deg),
+            ("align.unknown_heading_sigma_deg", self.align.unknown_heading_sigma_deg),
+            ("align.in_motion_tilt_sigma_deg", self.align.in_motion_tilt_sigma_deg),
+        ];
+        if let Some((name, v)) = sigmas.iter().find(|(_, v)| !v.is_finite()) {
+            return bad(format!("{name} = {v} must be a finite 1-σ"));
+        }
         Ok(())
     }
 }
