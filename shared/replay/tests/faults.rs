@@ -151,6 +151,10 @@ fn an_imu_gap_is_bridged_and_flagged() {
     assert!(o.flagged_after_s.is_some_and(|t| t <= 1.0));
     assert_eq!(o.stats.strapdown.gaps, 1, "{:?}", o.stats.strapdown);
     assert!(o.faulty.0 <= 1.2 * o.clean.0 + 0.5);
+    // the flux is not fused against the guessed attitude (1 Hz: the gap's readings and those
+    // of the second after it)
+    assert!((4..=7).contains(&o.stats.ekf.mag_imu_held), "{:?}", o.stats.ekf);
+    assert!(o.faulty.2 <= 1.2 * o.clean.2 + 0.1, "yaw {:.2}° against {:.2}° clean", o.faulty.2, o.clean.2);
 
     // the solution goes on through the gap (bridged to each measurement, which the filter
     // fuses), flagged, its σ growing to cover what the guess costs

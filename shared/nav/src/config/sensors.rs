@@ -175,7 +175,7 @@ pub struct MagConfig {
     /// still sees them). A magnetometer's errors that are no filter state change slowly (a
     /// load's current, the field's local anomaly), and each fused reading is taken as
     /// independent: fused at 10 Hz, a ±1.5 µT error wandering over 1.5 min turned the heading
-    /// 26° during the alignment (at 1 Hz: 1.1° RMS).
+    /// 24–29° during the alignment (yaw 59° RMS; at 1 Hz 0.75° RMS).
     pub max_rate_hz: f64,
     /// The calibrated field's strength may differ from the World Magnetic Model's by this
     /// fraction, and its dip by this angle (deg), before the field is taken as disturbed

@@ -43,9 +43,10 @@ pub struct Checkpoint {
     pub baro_bias_m: Option<f64>,
     pub last_gps_ns: Option<i64>,
     pub last_mag_ns: Option<i64>,
-    /// The magnetometer's white noise measured so far (µT per axis; `None`: none yet).
+    /// The magnetometer's noise measured so far: the running mean of its readings' squared
+    /// second differences (µT² per axis; `None`: none yet).
     #[serde(default)]
-    pub mag_noise_ut: Option<[f64; 3]>,
+    pub mag_noise_mean_d2_ut2: Option<[f64; 3]>,
     /// Something gave the heading already (else the next straight drive's course sets it).
     #[serde(default)]
     pub heading_observed: bool,
@@ -88,7 +89,7 @@ impl Ekf {
             baro_bias_m: self.baro_bias,
             last_gps_ns: self.last_gps_ns,
             last_mag_ns: self.last_mag_ns,
-            mag_noise_ut: self.mag_noise.sigma_ut().map(Into::into),
+            mag_noise_mean_d2_ut2: self.mag_noise.mean_square_difference(),
             heading_observed: self.heading_observed,
             baro_pairs: self.faults.baro_pairs,
             baro_equal_pairs: self.faults.baro_equal_pairs,
@@ -128,7 +129,7 @@ impl Ekf {
         self.baro_bias = c.baro_bias_m;
         self.last_gps_ns = c.last_gps_ns;
         self.last_mag_ns = c.last_mag_ns;
-        self.mag_noise.restore(c.mag_noise_ut);
+        self.mag_noise.restore(c.mag_noise_mean_d2_ut2);
         self.heading_observed = c.heading_observed;
         self.faults.baro_pairs = c.baro_pairs;
         self.faults.baro_equal_pairs = c.baro_equal_pairs;

@@ -1,8 +1,12 @@
 //! The magnetometer's white noise as its readings show it: the second difference of three
 //! evenly spaced readings, m(k) − 2 m(k−1) + m(k−2), has variance 6σ² for white noise σ,
-//! whereas the field a turning car sees changes smoothly between readings (at 18 °/s and
-//! 10 Hz its second difference is about 0.05 µT of 50 µT; its first difference would be 0.8
-//! µT). Averaged over about half a minute of readings. Pure: the filter feeds it every reading.
+//! whereas the field a turning car sees changes smoothly between readings (at 18 °/s and 10 Hz
+//! the second difference of a 20 µT horizontal field is about 0.02 µT; its first difference
+//! would be 0.6 µT). Averaged plainly over the first readings, then over about half a minute;
+//! a difference far above the mean (a step in the field: a magnet, a current switched on) counts
+//! as 9× the mean at most. Readings further apart than a quarter of a second are not used: over a
+//! second a turn's onset bends the field's path by microteslas. Pure: the filter feeds it every
+//! reading.
 
 use nalgebra::Vector3;
 
@@ -14,17 +18,25 @@ const MAX_READING_GAP_S: f64 = 0.25;
 /// The two intervals of a second difference must agree within this fraction (else a missed
 /// reading would count the field's change as noise).
 const EVEN_SPACING: f64 = 0.1;
+/// A squared second difference counts as this many times the running mean at most, once the
+/// mean rests on this many.
+const OUTLIER_CLIP: f64 = 9.0;
+const CLIP_AFTER: u32 = 20;
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct MagNoise {
     /// The last two readings: (event time ns, flux µT).
     last: [Option<(i64, Vector3<f64>)>; 2],
-    /// Running mean of the squared second differences per axis (µT²).
+    /// Running mean of the squared second differences per axis (µT²), and how many it rests on
+    /// (saturating).
     mean_d2: Option<Vector3<f64>>,
+    n: u32,
 }
 
 impl MagNoise {
-    /// A reading at `t_ns` (calibrated flux, body, µT).
+    /// A reading at `t_ns` (calibrated flux, body, µT). Time going backwards, a repeated stamp
+    /// or a gap starts the sequence again from this reading; a reading that is not a number is
+    /// ignored.
     pub fn on_reading(&mut self, t_ns: i64, m: &Vector3<f64>) {
         if !m.iter().all(|v| v.is_finite()) {
             return;
@@ -33,10 +45,17 @@ impl MagNoise {
         if let (Some((t2, m2)), Some((t1, m1))) = (a, b) {
             let (dt1, dt2) = (crate::time::dt_s(t2, t1), crate::time::dt_s(t1, t_ns));
             if dt1 > 0.0 && dt2 > 0.0 && dt1.max(dt2) <= MAX_READING_GAP_S && (dt1 - dt2).abs() <= EVEN_SPACING * dt1 {
-                let d2 = (m - 2.0 * m1 + m2).map(|v| v * v);
-                let gain = (dt2 / MAG_NOISE_AVERAGING_S).min(1.0);
+                let mut d2 = (m - 2.0 * m1 + m2).map(|v| v * v);
+                self.n = self.n.saturating_add(1);
+                // plain average at first, then a running mean over the averaging time
+                let gain = (dt2 / MAG_NOISE_AVERAGING_S).max(1.0 / f64::from(self.n)).min(1.0);
                 self.mean_d2 = Some(match self.mean_d2 {
-                    Some(mean) => mean + (d2 - mean) * gain,
+                    Some(mean) => {
+                        if self.n > CLIP_AFTER {
+                            d2 = d2.zip_map(&mean, |d, m| d.min(OUTLIER_CLIP * m));
+                        }
+                        mean + (d2 - mean) * gain
+                    }
                     None => d2,
                 });
             }
@@ -53,15 +72,19 @@ impl MagNoise {
         self.mean_d2.map(|d| d.map(|v| (v / 6.0).sqrt()))
     }
 
-    /// Start again (a new alignment, another sensor).
-    pub fn clear(&mut self) {
-        *self = Self::default();
+    /// The running mean a checkpoint keeps (µT² per axis; `None`: nothing measured yet).
+    pub fn mean_square_difference(&self) -> Option<[f64; 3]> {
+        self.mean_d2.map(Into::into)
     }
 
-    /// Restore the running mean a checkpoint kept (`None`: nothing measured yet).
-    pub fn restore(&mut self, sigma_ut: Option<[f64; 3]>) {
-        self.clear();
-        self.mean_d2 = sigma_ut.map(|s| Vector3::from(s).map(|v| 6.0 * v * v));
+    /// Go on from a checkpoint's running mean (the readings before it are not kept: the next
+    /// three start the sequence again).
+    pub fn restore(&mut self, mean_d2: Option<[f64; 3]>) {
+        *self = Self::default();
+        self.mean_d2 = mean_d2.map(Vector3::from);
+        if self.mean_d2.is_some() {
+            self.n = u32::MAX;
+        }
     }
 }
 
@@ -101,6 +124,16 @@ mod tests {
         for k in 0..3 {
             assert!((s[k] - 0.1).abs() < 0.015, "axis {k}: {} µT measured, 0.1 simulated", s[k]);
         }
+        // and while it turns
+        let mut turning = MagNoise::default();
+        for k in 0..1500 {
+            let t = k as f64 * 0.1;
+            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned
+                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.1;
+            turning.on_reading((t * 1e9) as i64, &m);
+        }
+        let s = turning.sigma_ut().unwrap();
+        assert!((0..3).all(|k| (s[k] - 0.1).abs() < 0.015), "turning: {s:?} µT measured, 0.1 simulated");
         // the same turn without noise: what is measured is the turn's, well below the noise
         let mut quiet = MagNoise::default();
         for k in 0..1500 {
@@ -123,8 +156,34 @@ mod tests {
             est.on_reading((t * 1e9) as i64, &m);
         }
         assert!(est.sigma_ut().unwrap().max() < 0.02, "{:?}", est.sigma_ut());
-        // a gap starts the sequence again; bad numbers are ignored
-        est.on_reading(i64::MAX / 2, &Vector3::new(f64::NAN, 0.0, 0.0));
-        assert!(est.sigma_ut().unwrap().max() < 0.02);
+    }
+
+    #[test]
+    fn bad_numbers_time_going_back_and_steps_do_not_count_as_noise() {
+        let s = |k: i64| k * 100_000_000;
+        let at = |k: i64| Vector3::new(20.0 + 0.001 * k as f64, 1.0, -45.0);
+        let mut est = MagNoise::default();
+        for k in 0..300 {
+            est.on_reading(s(k), &at(k));
+        }
+        let quiet = est.clone();
+        assert!(quiet.sigma_ut().unwrap().max() < 1e-6);
+        // not a number, 0.1 s after the last reading: ignored
+        est.on_reading(s(300), &Vector3::new(f64::NAN, 1.0, -45.0));
+        assert_eq!(est, quiet);
+        // a stamp repeated, then time going back: no difference formed, the sequence restarts
+        est.on_reading(s(299), &(at(299) + Vector3::repeat(5.0)));
+        est.on_reading(s(250), &(at(250) - Vector3::repeat(5.0)));
+        assert_eq!(est.sigma_ut(), quiet.sigma_ut());
+        // a 15 µT step in the field counts as nine times the mean at most: still quiet
+        let mut stepped = quiet.clone();
+        for k in 300..310 {
+            stepped.on_reading(s(k), &(at(k) + Vector3::new(if k >= 305 { 15.0 } else { 0.0 }, 0.0, 0.0)));
+        }
+        assert!(stepped.sigma_ut().unwrap().x < 1e-5, "{:?}", stepped.sigma_ut());
+        // a checkpoint's mean round-trips exactly
+        let mut restored = MagNoise::default();
+        restored.restore(stepped.mean_square_difference());
+        assert_eq!(restored.mean_square_difference(), stepped.mean_square_difference());
     }
 }

@@ -262,20 +262,22 @@ impl Ekf {
         // (before the estimated iron comes out: its estimate's steps are not the sensor's noise)
         self.mag_noise.on_reading(m.t_ns, &calibrated);
         let m_cal = aiding::mag::undistort(&(calibrated - self.mag_bias), &self.mag_soft);
-        if s.faults.contains(Faults::IMU) {
-            // the attitude is the strapdown's guess (a gap bridged, a channel held), its error
-            // no white walk the filter's model describes: the flux would turn it by gains
-            // computed for one, and cost the heading more than it gives (measured: a 5 s gap,
-            // worst yaw 0.33° without, 1.7° with the flux at 1 Hz; every channel railed 2 s,
-            // 0.42° against 0.60°). After the IMU is back the flux is fused again.
-            self.stats.mag_imu_held += 1;
-            return Ok(());
-        }
         let min_gap = (1e9 / mc.max_rate_hz) as i64;
         if self.last_mag_ns.is_some_and(|t| m.t_ns - t < min_gap - 1_000) {
             return Ok(());
         }
         self.last_mag_ns = Some(m.t_ns);
+        if s.faults.contains(Faults::IMU) {
+            // the attitude is the strapdown's guess (a gap bridged, a channel held), its error
+            // no white walk the filter's model describes: the flux would turn it by gains
+            // computed for one, and cost the heading more than it gives (measured on the paper
+            // drive, worst yaw: a 5 s gap 0.52° fused at 1 Hz, 0.41° left out, 0.42° without
+            // the gap; every channel railed 2 s 0.77° against 0.51°, clean 0.35°). Either filter;
+            // the strapdown's own magnetometer aiding (`paper`) is its own. After the IMU is
+            // back the flux is fused again.
+            self.stats.mag_imu_held += 1;
+            return Ok(());
+        }
         if self.field_disturbed(&s, &m_cal, &field) {
             self.stats.mag_disturbed += 1;
             self.faults.mag_until_ns = Some(m.t_ns + FAULT_FLAG_HOLD_NS);
