@@ -334,6 +334,17 @@ mod tests {
         }
         // where infinite means "never", it stays allowed
         assert!(NavConfig::default().with_overrides(&["gps.reanchor_after_s=inf"]).is_ok());
+        assert!(NavConfig::default().with_overrides(&["gps.gate_sigma=inf"]).is_ok());
+        // any other 1-σ, and any number at all that is not one, by its key
+        for (set, key) in [
+            ("mag.hard_iron_sigma_ut=inf", "mag.hard_iron_sigma_ut"),
+            ("imu.gyro_scale_sigma=[0.01, -0.02, 0.01]", "imu.gyro_scale_sigma"),
+            ("ekf.initial_velocity_sigma_m_s=nan", "ekf.initial_velocity_sigma_m_s"),
+            ("gps.lever_arm_m=[0.0, nan, 0.0]", "gps.lever_arm_m"),
+        ] {
+            let e = NavConfig::default().with_overrides(&[set]).unwrap_err().to_string();
+            assert!(e.contains(key), "{set}: {e}");
+        }
     }
 
     #[test]

@@ -143,6 +143,31 @@ impl NavConfig {
                 return bad(format!("{name} = {v} must be a finite 1-σ"));
             }
         }
+        if let Some(m) = self.numbers_problem() {
+            return bad(m);
+        }
         Ok(())
+    }
+
+    /// Every number of the configuration by its key: none may be NaN, and a 1-σ (a key naming
+    /// a `sigma`, not a gate's) must be finite and ≥ 0 (0: known). What the checks above do
+    /// not name is caught here.
+    fn numbers_problem(&self) -> Option<String> {
+        fn walk(prefix: &str, v: &toml::Value) -> Option<String> {
+            match v {
+                toml::Value::Table(t) => t
+                    .iter()
+                    .find_map(|(k, v)| walk(&if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, v)),
+                toml::Value::Array(a) => a.iter().find_map(|v| walk(prefix, v)),
+                toml::Value::Float(x) if x.is_nan() => Some(format!("{prefix} = nan is not a number")),
+                toml::Value::Float(x) => {
+                    let leaf = prefix.rsplit('.').next().unwrap_or(prefix);
+                    let sigma = leaf.contains("sigma") && !leaf.starts_with("gate_") && !leaf.ends_with("sigmas");
+                    (sigma && !(x.is_finite() && *x >= 0.0)).then(|| format!("{prefix} = {x} must be a finite 1-σ ≥ 0"))
+                }
+                _ => None,
+            }
+        }
+        toml::Value::try_from(self).ok().and_then(|v| walk("", &v))
     }
 }
