@@ -106,6 +106,11 @@ mod tests {
         }
     }
 
+    /// The field of a car turning at 15 °/s, `t` s into the turn (body, µT).
+    fn turning(b_ned: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned
+    }
+
     #[test]
     fn recovers_the_white_noise_of_a_turning_car() {
         // 10 Hz readings of a 50 µT field while the car turns at 15 °/s, then stops, with
@@ -125,21 +130,19 @@ mod tests {
             assert!((s[k] - 0.1).abs() < 0.015, "axis {k}: {} µT measured, 0.1 simulated", s[k]);
         }
         // and while it turns
-        let mut turning = MagNoise::default();
+        let mut in_turn = MagNoise::default();
         for k in 0..1500 {
             let t = k as f64 * 0.1;
-            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned
-                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.1;
-            turning.on_reading((t * 1e9) as i64, &m);
+            let m = turning(&b_ned, t) + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.1;
+            in_turn.on_reading((t * 1e9) as i64, &m);
         }
-        let s = turning.sigma_ut().unwrap();
+        let s = in_turn.sigma_ut().unwrap();
         assert!((0..3).all(|k| (s[k] - 0.1).abs() < 0.015), "turning: {s:?} µT measured, 0.1 simulated");
         // the same turn without noise: what is measured is the turn's, well below the noise
         let mut quiet = MagNoise::default();
         for k in 0..1500 {
             let t = k as f64 * 0.1;
-            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned;
-            quiet.on_reading((t * 1e9) as i64, &m);
+            quiet.on_reading((t * 1e9) as i64, &turning(&b_ned, t));
         }
         assert!(quiet.sigma_ut().unwrap().max() < 0.02, "{:?}", quiet.sigma_ut());
     }
@@ -152,8 +155,7 @@ mod tests {
         let mut est = MagNoise::default();
         for k in (0..600).filter(|k| k % 7 != 3) {
             let t = k as f64 * 0.1;
-            let m = UnitQuaternion::from_euler_angles(0.0, 0.0, (15.0 * t).to_radians()).inverse() * b_ned;
-            est.on_reading((t * 1e9) as i64, &m);
+            est.on_reading((t * 1e9) as i64, &turning(&b_ned, t));
         }
         assert!(est.sigma_ut().unwrap().max() < 0.02, "{:?}", est.sigma_ut());
     }
