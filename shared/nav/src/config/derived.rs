@@ -29,6 +29,12 @@ impl NavConfig {
         duration_ns(self.gps.timeout_s)
     }
 
+    /// Whether the magnetometer's flux is fused as a 3-D vector (closed-loop filter with
+    /// `mag.fuse_vector`; else as a heading).
+    pub fn fuses_mag_vector(&self) -> bool {
+        self.mag.fuse_vector && self.filter == FilterKind::Eskf
+    }
+
     /// Whether the filter estimates the GPS velocity's lag (a state, see `gps.velocity_latency_sigma_s`).
     pub fn estimates_velocity_lag(&self) -> bool {
         self.filter == FilterKind::Eskf && self.gps.use_velocity && self.gps.velocity_latency_sigma_s > 0.0

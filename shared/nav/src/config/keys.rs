@@ -102,6 +102,17 @@ pub fn nearest<'a>(key: &str, known: impl IntoIterator<Item = &'a str>) -> Optio
         .map(|(_, k)| k)
 }
 
+/// The known name nearest `name` in a short list of names (models, kinds): one it begins, or
+/// whose first four characters it shares (a typo keeps a name's beginning: "consuer" is meant
+/// for consumer-mems), else as [`nearest`].
+pub fn nearest_name<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
+    let head = |t: &str| t.chars().take(4).collect::<String>();
+    (!name.is_empty())
+        .then(|| known.iter().copied().find(|m| m.starts_with(name) || head(m) == head(name)))
+        .flatten()
+        .or_else(|| nearest(name, known.iter().copied()))
+}
+
 /// `; did you mean X?` or nothing.
 pub fn did_you_mean(suggestion: Option<&str>) -> String {
     suggestion.map(|s| format!("; did you mean {s}?")).unwrap_or_default()

@@ -247,12 +247,7 @@ impl NavConfig {
 
 /// `imu.model`'s error for an unknown name.
 fn unknown_model(name: &str) -> String {
-    // a name's beginning is what a typo keeps: "consuer" is meant for consumer-mems
-    let head = |t: &str| t.chars().take(4).collect::<String>();
-    let near = (!name.is_empty())
-        .then(|| IMU_MODELS.iter().copied().find(|m| m.starts_with(name) || head(m) == head(name)))
-        .flatten()
-        .or_else(|| keys::nearest(name, IMU_MODELS.iter().copied()));
+    let near = keys::nearest_name(name, &IMU_MODELS);
     format!("unknown IMU model {name:?}{} (known: {})", keys::did_you_mean(near), IMU_MODELS.join(", "))
 }
 

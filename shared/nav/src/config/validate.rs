@@ -100,47 +100,40 @@ impl NavConfig {
         if self.output.decimation == 0 {
             return bad("output.decimation must be ≥ 1".into());
         }
-        // (a 1-σ that is infinite makes every update of its sensor a failed one; elsewhere, as
-        // for a gate or a time limit, an infinite value means "never")
-        const SIGMA: bool = true;
-        const LIMIT: bool = false;
         let positive = [
-            ("gps.gate_sigma", self.gps.gate_sigma, LIMIT),
-            ("gps.reanchor_after_s", self.gps.reanchor_after_s, LIMIT),
-            ("baro.noise_m", self.baro.noise_m, SIGMA),
-            ("baro.gate_sigma", self.baro.gate_sigma, LIMIT),
-            ("mag.heading_sigma_deg", self.mag.heading_sigma_deg, SIGMA),
-            ("mag.gate_sigma", self.mag.gate_sigma, LIMIT),
-            ("mag.max_rate_hz", self.mag.max_rate_hz, LIMIT),
-            ("mag.noise_ut", self.mag.noise_ut, SIGMA),
-            ("nhc.sigma_lateral_m_s", self.nhc.sigma_lateral_m_s, SIGMA),
-            ("nhc.sigma_vertical_m_s", self.nhc.sigma_vertical_m_s, SIGMA),
-            ("zupt.velocity_sigma_m_s", self.zupt.velocity_sigma_m_s, SIGMA),
-            ("zupt.rate_sigma_deg_s", self.zupt.rate_sigma_deg_s, SIGMA),
-            ("gps.default_hacc_m", self.gps.default_hacc_m, SIGMA),
-            ("gps.default_vacc_m", self.gps.default_vacc_m, SIGMA),
-            ("gps.default_sacc_m_s", self.gps.default_sacc_m_s, SIGMA),
-            ("supervisor.imu_stale_s", self.supervisor.imu_stale_s, LIMIT),
-            ("supervisor.stall_s", self.supervisor.stall_s, LIMIT),
-            ("imu.hold_rate_sigma_deg_s", self.imu.hold_rate_sigma_deg_s, SIGMA),
-            ("imu.hold_accel_sigma_m_s2", self.imu.hold_accel_sigma_m_s2, SIGMA),
-            ("baro.rebias_after_s", self.baro.rebias_after_s, LIMIT),
-            ("mag.norm_tolerance", self.mag.norm_tolerance, LIMIT),
-            ("mag.dip_tolerance_deg", self.mag.dip_tolerance_deg, LIMIT),
-            ("align.min_coarse_s", self.align.min_coarse_s, LIMIT),
-            ("align.course_speed_min_m_s", self.align.course_speed_min_m_s, LIMIT),
-            ("align.course_rate_max_deg_s", self.align.course_rate_max_deg_s, LIMIT),
-            ("align.course_heading_sigma_deg", self.align.course_heading_sigma_deg, SIGMA),
-            ("align.unknown_heading_sigma_deg", self.align.unknown_heading_sigma_deg, SIGMA),
-            ("align.in_motion_tilt_sigma_deg", self.align.in_motion_tilt_sigma_deg, SIGMA),
-            ("align.course_reset_deg", self.align.course_reset_deg, LIMIT),
+            ("gps.gate_sigma", self.gps.gate_sigma),
+            ("gps.reanchor_after_s", self.gps.reanchor_after_s),
+            ("baro.noise_m", self.baro.noise_m),
+            ("baro.gate_sigma", self.baro.gate_sigma),
+            ("mag.heading_sigma_deg", self.mag.heading_sigma_deg),
+            ("mag.gate_sigma", self.mag.gate_sigma),
+            ("mag.max_rate_hz", self.mag.max_rate_hz),
+            ("mag.noise_ut", self.mag.noise_ut),
+            ("nhc.sigma_lateral_m_s", self.nhc.sigma_lateral_m_s),
+            ("nhc.sigma_vertical_m_s", self.nhc.sigma_vertical_m_s),
+            ("zupt.velocity_sigma_m_s", self.zupt.velocity_sigma_m_s),
+            ("zupt.rate_sigma_deg_s", self.zupt.rate_sigma_deg_s),
+            ("gps.default_hacc_m", self.gps.default_hacc_m),
+            ("gps.default_vacc_m", self.gps.default_vacc_m),
+            ("gps.default_sacc_m_s", self.gps.default_sacc_m_s),
+            ("supervisor.imu_stale_s", self.supervisor.imu_stale_s),
+            ("supervisor.stall_s", self.supervisor.stall_s),
+            ("imu.hold_rate_sigma_deg_s", self.imu.hold_rate_sigma_deg_s),
+            ("imu.hold_accel_sigma_m_s2", self.imu.hold_accel_sigma_m_s2),
+            ("baro.rebias_after_s", self.baro.rebias_after_s),
+            ("mag.norm_tolerance", self.mag.norm_tolerance),
+            ("mag.dip_tolerance_deg", self.mag.dip_tolerance_deg),
+            ("align.min_coarse_s", self.align.min_coarse_s),
+            ("align.course_speed_min_m_s", self.align.course_speed_min_m_s),
+            ("align.course_rate_max_deg_s", self.align.course_rate_max_deg_s),
+            ("align.course_heading_sigma_deg", self.align.course_heading_sigma_deg),
+            ("align.unknown_heading_sigma_deg", self.align.unknown_heading_sigma_deg),
+            ("align.in_motion_tilt_sigma_deg", self.align.in_motion_tilt_sigma_deg),
+            ("align.course_reset_deg", self.align.course_reset_deg),
         ];
-        for (name, v, sigma) in positive {
+        for (name, v) in positive {
             if !(v > 0.0) {
                 return bad(format!("{name} = {v} must be > 0"));
-            }
-            if sigma && !v.is_finite() {
-                return bad(format!("{name} = {v} must be a finite 1-σ"));
             }
         }
         if let Some(m) = self.numbers_problem() {
@@ -150,9 +143,13 @@ impl NavConfig {
     }
 
     /// Every number of the configuration by its key: none may be NaN, and a 1-σ (a key naming
-    /// a `sigma`, not a gate's) must be finite and ≥ 0 (0: known). What the checks above do
-    /// not name is caught here.
+    /// a `sigma`, not a gate's, or one of [`NOISE_KEYS`]) must be finite and ≥ 0 (0: known):
+    /// an infinite one makes every update of its sensor a failed one. (Elsewhere, as for a
+    /// gate or a time limit, an infinite value means "never".)
     fn numbers_problem(&self) -> Option<String> {
+        /// The 1-σ keys whose names do not say `sigma`.
+        const NOISE_KEYS: [&str; 5] =
+            ["baro.noise_m", "mag.noise_ut", "gps.default_hacc_m", "gps.default_vacc_m", "gps.default_sacc_m_s"];
         fn walk(prefix: &str, v: &toml::Value) -> Option<String> {
             match v {
                 toml::Value::Table(t) => t
@@ -162,7 +159,8 @@ impl NavConfig {
                 toml::Value::Float(x) if x.is_nan() => Some(format!("{prefix} = nan is not a number")),
                 toml::Value::Float(x) => {
                     let leaf = prefix.rsplit('.').next().unwrap_or(prefix);
-                    let sigma = leaf.contains("sigma") && !leaf.starts_with("gate_") && !leaf.ends_with("sigmas");
+                    let sigma = (leaf.contains("sigma") && !leaf.starts_with("gate_") && !leaf.ends_with("sigmas"))
+                        || NOISE_KEYS.contains(&prefix);
                     (sigma && !(x.is_finite() && *x >= 0.0)).then(|| format!("{prefix} = {x} must be a finite 1-σ ≥ 0"))
                 }
                 _ => None,

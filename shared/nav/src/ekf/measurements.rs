@@ -261,7 +261,6 @@ impl Ekf {
         let calibrated = self.mag_cal.apply(&m.flux_ut);
         // (before the estimated iron comes out: its estimate's steps are not the sensor's noise)
         self.mag_noise.on_reading(m.t_ns, &calibrated);
-        let m_cal = aiding::mag::undistort(&(calibrated - self.mag_bias), &self.mag_soft);
         let min_gap = (1e9 / mc.max_rate_hz) as i64;
         if self.last_mag_ns.is_some_and(|t| m.t_ns - t < min_gap - 1_000) {
             return Ok(());
@@ -278,13 +277,14 @@ impl Ekf {
             self.stats.mag_imu_held += 1;
             return Ok(());
         }
+        let m_cal = aiding::mag::undistort(&(calibrated - self.mag_bias), &self.mag_soft);
         if self.field_disturbed(&s, &m_cal, &field) {
             self.stats.mag_disturbed += 1;
             self.faults.mag_until_ns = Some(m.t_ns + FAULT_FLAG_HOLD_NS);
             return Ok(());
         }
         let estimated = aiding::mag::Estimated { hard_iron: mc.estimate_hard_iron, soft_iron: mc.estimate_soft_iron };
-        let obs = if mc.fuse_vector && self.cfg.filter == crate::config::FilterKind::Eskf {
+        let obs = if self.cfg.fuses_mag_vector() {
             let measured = self.mag_noise.sigma_ut().filter(|_| mc.adapt_noise);
             let sigma_ut = measured.map_or(Vector3::repeat(mc.noise_ut), |s| s.sup(&Vector3::repeat(mc.noise_ut)));
             aiding::mag::vector_obs(&s.q_bn, &m_cal, &field.b_ned_ut, &sigma_ut, estimated)

@@ -765,8 +765,8 @@ impl Ekf {
         self.stats.gps_velocity_latency_s = self.velocity_lag_s;
         self.stats.pitch_per_accel_deg_s2 = self.squat_rad_per_m_s2.to_degrees();
         // (what the flux vector is weighted with: reported only where it is used)
-        let vector = self.cfg.mag.fuse_vector && self.cfg.mag.adapt_noise && self.cfg.filter == FilterKind::Eskf;
-        self.stats.mag_noise_ut = self.mag_noise.sigma_ut().filter(|_| vector).map_or([0.0; 3], Into::into);
+        let used = self.cfg.fuses_mag_vector() && self.cfg.mag.adapt_noise;
+        self.stats.mag_noise_ut = self.mag_noise.sigma_ut().filter(|_| used).map_or([0.0; 3], Into::into);
         self.stats.mounting_deg = {
             let (r, p, y) = self.mount.euler_angles();
             [r, p, y].map(f64::to_degrees)
