@@ -42,9 +42,21 @@ pub fn sim(scenario: &str, seed: u64, out: &Path) -> Result<()> {
 }
 
 /// `strapnav eval`
-pub fn eval(dataset: &Path, solution: &Path, json: Option<&Path>, plots: Option<&Path>) -> Result<()> {
-    let input = EvalInput::load(dataset, solution)
+pub fn eval(
+    dataset: &Path,
+    solution: &Path,
+    json: Option<&Path>,
+    plots: Option<&Path>,
+    time_offset_s: f64,
+) -> Result<()> {
+    if !time_offset_s.is_finite() {
+        anyhow::bail!("--time-offset {time_offset_s}: seconds, finite");
+    }
+    let mut input = EvalInput::load(dataset, solution)
         .with_context(|| format!("evaluating {} against {}", solution.display(), dataset.display()))?;
+    for r in &mut input.solution {
+        r.t -= time_offset_s;
+    }
     let (report, series) = evaluate(&input)?;
     say_raw!("{}", report.table());
     if let Some(path) = json {

@@ -4,6 +4,7 @@ mod allan;
 mod build;
 mod claim;
 mod commands;
+mod emulate;
 mod monitor;
 mod procs;
 mod profile;
@@ -120,6 +121,37 @@ enum Command {
         /// Also write plots (SVG) into this directory.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Seconds to take from the solution's times to put them on the dataset's clock (a
+        /// device run is on CLOCK_MONOTONIC: the emulator's clock.toml gives the offset).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        time_offset: f64,
+    },
+    /// Play a dataset as the devices' own byte streams (UBX or NMEA and TCM2 on
+    /// pseudo-terminals, an IIO capture, a BMP180 chip model on an I²C socket), so the device
+    /// drivers run without hardware (launch/devices.toml reads them).
+    Emulate {
+        /// Dataset directory.
+        dataset: PathBuf,
+        /// Folder for the devices (gps, mag, imu/, baro.i2c, clock.toml).
+        #[arg(long)]
+        link: PathBuf,
+        /// Play at X times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// The receiver's protocol: ubx or nmea.
+        #[arg(long, default_value = "ubx")]
+        gps: String,
+        /// Probability per frame of garbage bytes before it (and, half as often, of a
+        /// corrupted frame).
+        #[arg(long, default_value_t = 0.0)]
+        garbage: f64,
+        /// Unplug a device: DEVICE:FROM_S:SECONDS in dataset time, e.g. gps:600:10
+        /// (repeatable; gps, mag, imu, baro).
+        #[arg(long)]
+        unplug: Vec<emulate::Unplug>,
+        /// Seconds of wall time before the first sample (for the drivers to connect).
+        #[arg(long, default_value_t = 1.0)]
+        lead: f64,
     },
     /// Estimate the IMU's noise from a stationary recording (Allan deviation per axis): prints
     /// it, plots it (OUT/allan.svg) and writes the configuration that sets it (OUT/allan.toml).
@@ -190,8 +222,11 @@ fn main() -> ExitCode {
             Ok(None) => Ok(()),
             Err(e) => Err(e),
         },
-        Command::Eval { dataset, solution, json, plots } => {
-            commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref())
+        Command::Eval { dataset, solution, json, plots, time_offset } => {
+            commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref(), time_offset)
+        }
+        Command::Emulate { dataset, link, speed, gps, garbage, unplug, lead } => {
+            emulate::emulate(&emulate::Options { dataset, link, speed, gps, garbage, unplug, lead_s: lead })
         }
         Command::Allan { dataset, from, to, out } => allan::allan(&dataset, from, to, &out),
         Command::Import { format, src, out, imu_axes } => commands::import(&format, &src, &out, imu_axes.as_deref()),

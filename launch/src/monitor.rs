@@ -29,6 +29,8 @@ pub struct Clock {
     /// Event time of the first IMU sample (ns).
     pub origin_ns: i64,
     pub speed: f64,
+    /// Devices: event time is CLOCK_MONOTONIC itself (× the speed, for emulated devices).
+    pub monotonic: bool,
 }
 
 pub struct Monitor {
@@ -123,9 +125,15 @@ impl Monitor {
         if let Some((publisher, clock)) = &mut self.start {
             match &self.sent {
                 None if publisher.subscribers() >= self.drivers => {
+                    let epoch = mono_ns() + START_MARGIN.as_nanos() as i64;
                     let msg = m::RunStart {
-                        t_ns: clock.origin_ns,
-                        epoch_mono_ns: mono_ns() + START_MARGIN.as_nanos() as i64,
+                        // devices: the run's clock is speed × CLOCK_MONOTONIC
+                        t_ns: if clock.monotonic {
+                            strapnav_node::device::event_ns(epoch, clock.speed)
+                        } else {
+                            clock.origin_ns
+                        },
+                        epoch_mono_ns: epoch,
                         speed: clock.speed,
                         ..Default::default()
                     };

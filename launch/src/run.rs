@@ -153,9 +153,28 @@ fn check_sources(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<()> {
             SourceSpec::Sim { scenario, .. } => {
                 strapnav_sim::Scenario::load(scenario)?;
             }
+            // a device may be plugged in later: its driver keeps trying (and says so)
+            SourceSpec::Serial { .. } | SourceSpec::Iio { .. } | SourceSpec::Bmp180 { .. } => {
+                spec.check(*s).map_err(anyhow::Error::msg)?;
+            }
         }
     }
+    let devices: Vec<&str> = sources.iter().filter(|(_, x)| x.is_device()).map(|(s, _)| s.name()).collect();
+    if !devices.is_empty() && devices.len() != sources.len() {
+        let others: Vec<&str> = sources.iter().filter(|(_, x)| !x.is_device()).map(|(s, _)| s.name()).collect();
+        bail!(
+            "sources {} are devices and {} are not: a run reads devices (on the host's clock) or recorded/simulated \
+             data (on theirs), not both (to test drivers without hardware: strapnav emulate)",
+            devices.join(", "),
+            others.join(", ")
+        );
+    }
     Ok(())
+}
+
+/// Every source is a device (none given: not).
+fn reads_devices(sources: &BTreeMap<Sensor, SourceSpec>) -> bool {
+    !sources.is_empty() && sources.values().all(SourceSpec::is_device)
 }
 
 /// Run a profile to its end.
@@ -183,6 +202,13 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         }
     }
     check_sources(&profile.sources)?;
+    let devices = reads_devices(&profile.sources);
+    if devices && o.fast {
+        bail!(
+            "{}: its sources are devices, read as they come: no --fast (--speed X only with the emulator at X)",
+            o.profile.display()
+        );
+    }
     // every error names its key and where it was given (the profile's line, or the --set)
     let nav = strapnav_nav::NavConfig::default().with(&nav_sets)?;
     let bins = binary_dir()?;
@@ -216,7 +242,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         Some(d) => d,
         None => default_date(&profile.sources)?,
     };
-    let first_imu_ns = first_imu_time(&profile.sources, nav.latencies_ns()[0])?;
+    let first_imu_ns = if devices { 0 } else { first_imu_time(&profile.sources, nav.latencies_ns()[0])? };
     let spec = RunSpec {
         launcher_pid: std::process::id(),
         bus: bus.clone(),
@@ -270,8 +296,8 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         });
     }
     let drivers = procs.iter().filter(|p| DRIVERS.contains(&binary_name(p))).count();
-    let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed });
-    let span_s = imu_span(&profile.sources, first_imu_ns);
+    let clock = (!o.fast).then_some(Clock { origin_ns: spec.timing.origin_ns, speed: o.speed, monotonic: devices });
+    let span_s = if devices { None } else { imu_span(&profile.sources, first_imu_ns) };
     let mut monitor = Monitor::new(&bus, clock, drivers, span_s)?;
     // the monitor's node made the domain's management segment, world-writable: not ours to be
     strapnav_bus::restrict_global_mgmt(&bus).with_context(|| format!("prefix {:?}", bus.prefix))?;
@@ -374,6 +400,7 @@ fn imu_span(sources: &BTreeMap<Sensor, SourceSpec>, first_ns: i64) -> Option<(f6
     let last = match sources.get(&Sensor::Imu)? {
         SourceSpec::Dataset { dir } => strapnav_io::last_time(&dir.join("imu.csv")).ok()??,
         SourceSpec::Sim { scenario, .. } => strapnav_sim::Scenario::load(scenario).ok()?.vehicle.end_s,
+        _ => return None,
     };
     Some((first, last))
 }
@@ -394,6 +421,8 @@ fn default_date(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<strapnav_earth
                 }
             }
             SourceSpec::Sim { scenario, .. } => return Ok(strapnav_sim::Scenario::load(scenario)?.scenario.date),
+            // devices measure today's field
+            _ => {}
         }
     }
     Ok(crate::commands::today())
@@ -408,6 +437,7 @@ fn reference_dataset(sources: &BTreeMap<Sensor, SourceSpec>, out: &Path) -> Resu
             strapnav_sim::write_dataset(&strapnav_sim::Scenario::load(scenario)?, *seed, &dir, |_, _| {})?;
             Ok(Some(dir))
         }
-        None => Ok(None),
+        // a device run has no truth (the emulator's dataset has: strapnav eval --time-offset)
+        _ => Ok(None),
     }
 }

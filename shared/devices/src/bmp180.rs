@@ -263,8 +263,11 @@ pub struct ChipModel {
 }
 
 impl ChipModel {
+    /// A chip in the standard atmosphere at sea level (15 °C, 101 325 Pa) until told otherwise.
     pub fn new(calibration: Calibration) -> Self {
-        Self { calibration, unplugged: false, ut: 0, up19: 0, pointer: 0, control: 0, out: [0; 3] }
+        let mut chip = Self { calibration, unplugged: false, ut: 0, up19: 0, pointer: 0, control: 0, out: [0; 3] };
+        chip.set_conditions(15.0, 101_325.0);
+        chip
     }
 
     /// The raw conversions the chip will report (UP at oversampling `oss`).

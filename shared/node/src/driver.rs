@@ -44,7 +44,7 @@ fn write_checkpoint(path: &Path, t_ns: i64) {
 
 /// A live run's start: sleep until the launcher publishes the run's clock (at once for a
 /// restarted driver: the topic keeps it). `None`: terminated first.
-fn wait_for_start(bus: &Bus) -> Result<Option<RunStart>, BusError> {
+pub(crate) fn wait_for_start(bus: &Bus) -> Result<Option<RunStart>, BusError> {
     let sub: Sub<RunStart> = bus.subscriber()?;
     let mut start = None;
     event_loop(&[sub.listener()], Duration::from_millis(100), None, || {
@@ -62,7 +62,25 @@ fn wait_for_start(bus: &Bus) -> Result<Option<RunStart>, BusError> {
 pub fn run(spec: &RunSpec, sensor: Sensor, name: &str) -> Result<(), DriverError> {
     let src = spec.sources.get(&sensor).ok_or(DriverError::NoSource(sensor.name()))?;
     let k = Sensor::ALL.iter().position(|s| *s == sensor).unwrap_or(0);
-    let source = source::open(sensor, src, spec.nav.latencies_ns()[k])?;
+    let latency_ns = spec.nav.latencies_ns()[k];
+    if src.is_device() {
+        let bus = Bus::open(&spec.bus_config(), name)?;
+        return match sensor {
+            Sensor::Imu => crate::device_driver::drive::<ImuSample>(spec, sensor, name, &bus, src, latency_ns, |s| {
+                if let Sample::Imu(m) = s { Some(m) } else { None }
+            }),
+            Sensor::Gps => crate::device_driver::drive::<GpsFix>(spec, sensor, name, &bus, src, latency_ns, |s| {
+                if let Sample::Gps(m) = s { Some(m) } else { None }
+            }),
+            Sensor::Baro => crate::device_driver::drive::<BaroSample>(spec, sensor, name, &bus, src, latency_ns, |s| {
+                if let Sample::Baro(m) = s { Some(m) } else { None }
+            }),
+            Sensor::Mag => crate::device_driver::drive::<MagSample>(spec, sensor, name, &bus, src, latency_ns, |s| {
+                if let Sample::Mag(m) = s { Some(m) } else { None }
+            }),
+        };
+    }
+    let source = source::open(sensor, src, latency_ns)?;
     let bus = Bus::open(&spec.bus_config(), name)?;
     match sensor {
         Sensor::Imu => {

@@ -5,6 +5,8 @@
 
 pub mod checkpoint;
 pub mod convert;
+pub mod device;
+mod device_driver;
 pub mod driver;
 pub mod inbox;
 pub mod lifecycle;

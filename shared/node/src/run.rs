@@ -71,7 +71,9 @@ impl TryFrom<String> for Sensor {
     }
 }
 
-/// Where a driver's samples come from. Device sources come later; the seam is here.
+/// Where a driver's samples come from: a file, the simulator, or a device
+/// ([`crate::device`]). A run's sources are either all devices (event time is the host's
+/// CLOCK_MONOTONIC) or none (event time is the data's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum SourceSpec {
@@ -80,6 +82,159 @@ pub enum SourceSpec {
     /// The simulator: the shared scenario (`paper` or a file) and seed, so several drivers
     /// simulate one vehicle.
     Sim { scenario: String, seed: u64 },
+    /// A device on a serial line: a GNSS receiver speaking `ubx` or `nmea`, a PNI compass
+    /// speaking `tcm2`.
+    Serial {
+        /// the port (`/dev/ttyACM0`, `/dev/serial/by-id/…`, a pseudo-terminal)
+        path: PathBuf,
+        protocol: Protocol,
+        #[serde(default = "default_baud")]
+        baud: u32,
+        /// UBX: set the measurement rate and turn NAV-PVT on at start-up (and after a
+        /// replug); off leaves the receiver as it is configured
+        #[serde(default)]
+        configure: bool,
+        /// UBX `configure`: solutions per second
+        #[serde(default = "default_gnss_rate")]
+        rate_hz: f64,
+        /// magnetometer: body FRD axes from the sensor's ([`crate::device::Axes`])
+        #[serde(default)]
+        axes: Option<[String; 3]>,
+        #[serde(default)]
+        rotation: Option<[[f64; 3]; 3]>,
+        /// magnetometer: µT per unit of the device's output (1: it is set to µT)
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    /// A Linux IIO IMU, buffered capture.
+    Iio {
+        /// the device's sysfs folder (`/sys/bus/iio/devices/iio:device0`)
+        sysfs: PathBuf,
+        /// its character device (`/dev/iio:device0`)
+        dev: PathBuf,
+        /// enable the channels and the buffer through sysfs at start-up (needs write access;
+        /// off: set up beforehand, e.g. by a udev rule)
+        #[serde(default)]
+        setup: bool,
+        #[serde(default)]
+        axes: Option<[String; 3]>,
+        #[serde(default)]
+        rotation: Option<[[f64; 3]; 3]>,
+    },
+    /// A Bosch BMP180 on I²C.
+    Bmp180 {
+        /// `/dev/i2c-N`, or `emulator:PATH` (the device emulator's chip model on a socket)
+        bus: String,
+        #[serde(default = "default_bmp_address")]
+        address: u8,
+        /// 0..=3 (3: ultra high resolution, 25.5 ms a reading)
+        #[serde(default = "default_oversampling")]
+        oversampling: u8,
+        /// readings per second
+        #[serde(default = "default_baro_rate")]
+        rate_hz: f64,
+    },
+}
+
+/// A serial device's protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, strum::IntoStaticStr)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase")]
+pub enum Protocol {
+    Ubx,
+    Nmea,
+    Tcm2,
+}
+
+fn default_baud() -> u32 {
+    115_200
+}
+fn default_gnss_rate() -> f64 {
+    5.0
+}
+fn one() -> f64 {
+    1.0
+}
+fn default_bmp_address() -> u8 {
+    0x77
+}
+fn default_oversampling() -> u8 {
+    3
+}
+fn default_baro_rate() -> f64 {
+    10.0
+}
+
+impl SourceSpec {
+    /// A device (its samples are stamped on the host's monotonic clock as they arrive).
+    pub fn is_device(&self) -> bool {
+        !matches!(self, SourceSpec::Dataset { .. } | SourceSpec::Sim { .. })
+    }
+
+    /// A one-line error naming the key for a value that cannot work for `sensor`.
+    pub fn check(&self, sensor: Sensor) -> Result<(), String> {
+        let key = |k: &str| format!("sources.{}.{k}", sensor.name());
+        let axes_ok = |axes: &Option<[String; 3]>, rotation: &Option<[[f64; 3]; 3]>| {
+            crate::device::Axes::from_spec(axes.as_ref(), rotation.as_ref())
+                .map(|_| ())
+                .map_err(|e| format!("{}: {e}", key("axes")))
+        };
+        match self {
+            SourceSpec::Dataset { .. } | SourceSpec::Sim { .. } => Ok(()),
+            SourceSpec::Serial { protocol, baud, rate_hz, axes, rotation, scale, .. } => {
+                let fits = match protocol {
+                    Protocol::Ubx | Protocol::Nmea => sensor == Sensor::Gps,
+                    Protocol::Tcm2 => sensor == Sensor::Mag,
+                };
+                if !fits {
+                    let p: &str = protocol.into();
+                    return Err(format!(
+                        "{} = {p:?}: not a protocol of the {} (gps: ubx, nmea; mag: tcm2)",
+                        key("protocol"),
+                        sensor.name()
+                    ));
+                }
+                if *baud == 0 {
+                    return Err(format!("{} = 0: a baud rate (e.g. 9600, 115200)", key("baud")));
+                }
+                if !(rate_hz.is_finite() && (0.1..=50.0).contains(rate_hz)) {
+                    return Err(format!("{} = {rate_hz}: solutions per second, 0.1..=50", key("rate_hz")));
+                }
+                if !(scale.is_finite() && *scale > 0.0) {
+                    return Err(format!("{} = {scale}: µT per unit of the output, > 0", key("scale")));
+                }
+                axes_ok(axes, rotation)
+            }
+            SourceSpec::Iio { axes, rotation, .. } => {
+                if sensor != Sensor::Imu {
+                    return Err(format!("sources.{}.kind = \"iio\": IIO capture is the IMU's source", sensor.name()));
+                }
+                axes_ok(axes, rotation)
+            }
+            SourceSpec::Bmp180 { bus, address, oversampling, rate_hz } => {
+                if sensor != Sensor::Baro {
+                    return Err(format!("sources.{}.kind = \"bmp180\": the BMP180 is a barometer", sensor.name()));
+                }
+                if bus.is_empty() {
+                    return Err(format!("{}: /dev/i2c-N or emulator:PATH", key("bus")));
+                }
+                if *address > 0x7F {
+                    return Err(format!(
+                        "{} = {address:#x}: a 7-bit I²C address (the BMP180's is 0x77)",
+                        key("address")
+                    ));
+                }
+                if *oversampling > 3 {
+                    return Err(format!("{} = {oversampling}: 0..=3", key("oversampling")));
+                }
+                // a reading at oversampling 3 takes 30 ms
+                if !(rate_hz.is_finite() && (0.1..=30.0).contains(rate_hz)) {
+                    return Err(format!("{} = {rate_hz}: readings per second, 0.1..=30", key("rate_hz")));
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 /// Faults a driver injects into its stream (testing a deployment on real or simulated data).

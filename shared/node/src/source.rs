@@ -51,6 +51,8 @@ pub enum SourceError {
     Scenario(#[from] strapnav_sim::ScenarioError),
     #[error("the dataset has no {0}.csv")]
     NoFile(&'static str),
+    #[error("the {0} source is a device: it is read live (strapnav run without --fast)")]
+    Device(&'static str),
 }
 
 /// A stream of samples in time order.
@@ -134,6 +136,9 @@ pub fn open(sensor: Sensor, spec: &SourceSpec, latency_ns: i64) -> Result<Box<dy
                 mag: sensor == Sensor::Mag,
             };
             Ok(Box::new(SimSource { sim: Simulation::new(&s, *seed, only)?, sensor }))
+        }
+        SourceSpec::Serial { .. } | SourceSpec::Iio { .. } | SourceSpec::Bmp180 { .. } => {
+            Err(SourceError::Device(sensor.name()))
         }
     }
 }
