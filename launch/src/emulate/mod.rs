@@ -277,8 +277,13 @@ pub fn emulate(o: &Options) -> Result<()> {
         let stamp = due(t);
         match row {
             Row::Imu(r) => {
+                // unplugged: the device's folder and capture stream are gone, as a USB IMU's are
                 let out = unplugged(o, "imu", t);
-                if let Some(d) = imu.as_mut().filter(|_| !out) {
+                if out != was_out[0] {
+                    was_out[0] = out;
+                    imu = if out { None } else { Some(iio::Iio::create(&link.join("imu"), imu_rate)?) };
+                }
+                if let Some(d) = imu.as_mut() {
                     d.send(r.gyro_rad_s, r.accel_m_s2, stamp);
                     sent.frames[0] += 1;
                 }
