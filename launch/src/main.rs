@@ -145,10 +145,17 @@ enum Command {
         /// corrupted frame).
         #[arg(long, default_value_t = 0.0)]
         garbage: f64,
+        /// Probability per frame (and IMU record) of its loss.
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
         /// Unplug a device: DEVICE:FROM_S:SECONDS in dataset time, e.g. gps:600:10
         /// (repeatable; gps, mag, imu, baro).
         #[arg(long)]
         unplug: Vec<emulate::Unplug>,
+        /// Raise the compass's distortion flag (E001): FROM_S:SECONDS in dataset time
+        /// (repeatable).
+        #[arg(long, value_parser = emulate::window)]
+        distort: Vec<(f64, f64)>,
         /// Seconds of wall time before the first sample (for the drivers to connect).
         #[arg(long, default_value_t = 1.0)]
         lead: f64,
@@ -225,8 +232,18 @@ fn main() -> ExitCode {
         Command::Eval { dataset, solution, json, plots, time_offset } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref(), time_offset)
         }
-        Command::Emulate { dataset, link, speed, gps, garbage, unplug, lead } => {
-            emulate::emulate(&emulate::Options { dataset, link, speed, gps, garbage, unplug, lead_s: lead })
+        Command::Emulate { dataset, link, speed, gps, garbage, drop, unplug, distort, lead } => {
+            emulate::emulate(&emulate::Options {
+                dataset,
+                link,
+                speed,
+                gps,
+                garbage,
+                drop,
+                unplug,
+                distort,
+                lead_s: lead,
+            })
         }
         Command::Allan { dataset, from, to, out } => allan::allan(&dataset, from, to, &out),
         Command::Import { format, src, out, imu_axes } => commands::import(&format, &src, &out, imu_axes.as_deref()),

@@ -13,6 +13,9 @@ use strapnav_system_tests::*;
 const SPEED: &str = "10";
 const UNPLUG_AT: f64 = 500.0;
 const UNPLUG_S: f64 = 10.0;
+/// The compass raises its distortion flag here.
+const DISTORT_AT: f64 = 700.0;
+const DISTORT_S: f64 = 20.0;
 
 fn offset_s(link: &Path) -> f64 {
     let text = std::fs::read_to_string(link.join("clock.toml")).unwrap_or_default();
@@ -43,6 +46,7 @@ fn the_device_drivers_navigate_the_paper_scenario_from_emulated_devices() {
 
     let link = out.join("link");
     let unplug = format!("gps:{UNPLUG_AT}:{UNPLUG_S}");
+    let distort = format!("{DISTORT_AT}:{DISTORT_S}");
     let data_arg = data.display().to_string();
     let link_arg = link.display().to_string();
     let emu_args = [
@@ -56,6 +60,8 @@ fn the_device_drivers_navigate_the_paper_scenario_from_emulated_devices() {
         "0.02",
         "--unplug",
         &unplug,
+        "--distort",
+        &distort,
         "--lead",
         "3",
     ];
@@ -98,6 +104,15 @@ fn the_device_drivers_navigate_the_paper_scenario_from_emulated_devices() {
     assert!(gps_log.contains("is back after"), "the receiver's return:\n{gps_log}");
     assert!(gps_log.contains("garbage bytes") && gps_log.contains("bad checksums"), "defects counted:\n{gps_log}");
     assert!(!finished.stderr.contains("restarted gps"), "the GPS driver was restarted:\n{}", finished.stderr);
+    // and said so on sys/health, as the recorder kept it: lost, then back
+    let log = strapnav_node::log::LogReader::open(&run_out.join("messages.log")).expect("messages.log"); // ok: test
+    let gps_events: Vec<u32> = log
+        .filter_map(|f| f.decode::<strapnav_msgs::Health>())
+        .filter(|h| h.node_name() == "gps")
+        .map(|h| h.event)
+        .collect();
+    use strapnav_msgs::health_event::{DEVICE_BACK, DEVICE_LOST};
+    assert!(gps_events.windows(2).any(|w| w == [DEVICE_LOST, DEVICE_BACK]), "GPS health events: {gps_events:?}");
 
     // on the dataset's clock
     let offset = offset_s(&link);
@@ -113,6 +128,16 @@ fn the_device_drivers_navigate_the_paper_scenario_from_emulated_devices() {
     let back = rows.iter().find(|r| r.t > UNPLUG_AT + UNPLUG_S && r.mode == Mode::Nav).map(|r| r.t);
     assert!(back.is_some_and(|t| t < UNPLUG_AT + UNPLUG_S + 20.0), "NAV again at {back:?}");
     assert!(rows.iter().all(|r| r.mode != Mode::Fault), "no FAULT");
+    // the compass's distortion flag is the magnetometer's fault flag, and only then
+    let mag = |r: &&strapnav_io::SolutionRow| r.faults & strapnav_msgs::faults::MAG != 0;
+    let flagged = rows.iter().find(|r| r.t >= DISTORT_AT && mag(r)).map(|r| r.t);
+    assert!(flagged.is_some_and(|t| t < DISTORT_AT + 1.0), "mag flagged at {flagged:?}, distorted from {DISTORT_AT} s");
+    let outside = rows
+        .iter()
+        .filter(|r| r.mode == Mode::Nav && (r.t < DISTORT_AT || r.t > DISTORT_AT + DISTORT_S + 5.0))
+        .filter(mag)
+        .count();
+    assert!(outside < 500, "{outside} rows flag the magnetometer outside the distortion");
 
     let live = report(&data, &run_out.join("solution.csv"), offset);
     eprintln!("replay: {}\nlive from emulated devices: {}", replay.table(), live.table());

@@ -30,7 +30,7 @@ impl std::str::FromStr for Unplug {
     type Err = String;
     /// `gps:600:10`
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("--unplug {s:?}: DEVICE:FROM_S:SECONDS, e.g. gps:600:10 (devices: gps, mag, imu, baro)");
+        let bad = || "DEVICE:FROM_S:SECONDS, e.g. gps:600:10 (devices: gps, mag, imu, baro; SECONDS > 0)".to_string();
         let mut it = s.split(':');
         let (Some(d), Some(a), Some(b), None) = (it.next(), it.next(), it.next(), it.next()) else { return Err(bad()) };
         let (Ok(from_s), Ok(secs)) = (a.parse::<f64>(), b.parse::<f64>()) else { return Err(bad()) };
@@ -41,6 +41,14 @@ impl std::str::FromStr for Unplug {
     }
 }
 
+/// `FROM_S:SECONDS`.
+pub fn window(s: &str) -> Result<(f64, f64), String> {
+    let bad = || "FROM_S:SECONDS, e.g. 700:20 (SECONDS > 0)".to_string();
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let (a, b) = (a.parse::<f64>().map_err(|_| bad())?, b.parse::<f64>().map_err(|_| bad())?);
+    if a.is_finite() && b.is_finite() && b > 0.0 { Ok((a, b)) } else { Err(bad()) }
+}
+
 pub struct Options {
     pub dataset: PathBuf,
     pub link: PathBuf,
@@ -49,7 +57,12 @@ pub struct Options {
     pub gps: String,
     /// Probability per frame of garbage before it, and (half of it) of a corrupted frame.
     pub garbage: f64,
+    /// Probability per frame (and IMU record) of its loss.
+    pub drop: f64,
     pub unplug: Vec<Unplug>,
+    /// Windows `[from_s, from_s + secs)` of dataset time in which the compass raises its
+    /// distortion flag (E001).
+    pub distort: Vec<(f64, f64)>,
     /// Wait this long (s of wall time) before the dataset's first sample.
     pub lead_s: f64,
 }
@@ -58,6 +71,7 @@ pub struct Options {
 #[derive(Debug, Default)]
 struct Sent {
     frames: [u64; 4],
+    dropped: u64,
     garbage_bytes: u64,
     corrupted: u64,
     unplugged: u64,
@@ -146,8 +160,13 @@ impl Noise {
     }
 }
 
-/// Garbage before a frame and a corrupted frame, as the options ask.
-fn damage(o: &Options, noise: &mut Noise, frame: &mut Vec<u8>, sent: &mut Sent) {
+/// A frame lost, garbage before a frame and a corrupted frame, as the options ask; false: the
+/// frame is lost.
+fn damage(o: &Options, noise: &mut Noise, frame: &mut Vec<u8>, sent: &mut Sent) -> bool {
+    if o.drop > 0.0 && noise.chance(o.drop) {
+        sent.dropped += 1;
+        return false;
+    }
     if noise.chance(o.garbage) {
         // bytes a line picks up: never a frame's start
         let n = 5 + (noise.next() % 30) as usize;
@@ -163,14 +182,17 @@ fn damage(o: &Options, noise: &mut Noise, frame: &mut Vec<u8>, sent: &mut Sent) 
         frame[k] ^= 0x20;
         sent.corrupted += 1;
     }
+    true
 }
 
 pub fn emulate(o: &Options) -> Result<()> {
     if !(o.speed.is_finite() && o.speed > 0.0) {
         bail!("--speed {}: a positive factor of real time", o.speed);
     }
-    if !(0.0..=1.0).contains(&o.garbage) {
-        bail!("--garbage {}: a probability per frame, 0..=1", o.garbage);
+    for (name, p) in [("--garbage", o.garbage), ("--drop", o.drop)] {
+        if !(0.0..=1.0).contains(&p) {
+            bail!("{name} {p}: a probability per frame, 0..=1");
+        }
     }
     let ubx = match o.gps.as_str() {
         "ubx" => true,
@@ -284,8 +306,12 @@ pub fn emulate(o: &Options) -> Result<()> {
                     imu = if out { None } else { Some(iio::Iio::create(&link.join("imu"), imu_rate)?) };
                 }
                 if let Some(d) = imu.as_mut() {
-                    d.send(r.gyro_rad_s, r.accel_m_s2, stamp);
-                    sent.frames[0] += 1;
+                    if o.drop > 0.0 && noise.chance(o.drop) {
+                        sent.dropped += 1;
+                    } else {
+                        d.send(r.gyro_rad_s, r.accel_m_s2, stamp);
+                        sent.frames[0] += 1;
+                    }
                 }
             }
             Row::Gps(r) => {
@@ -308,9 +334,10 @@ pub fn emulate(o: &Options) -> Result<()> {
                         p.send(&wire::acks(&asked));
                     }
                     for mut frame in if ubx { wire::nav_pvt(&r) } else { wire::nmea_epoch(&r) } {
-                        damage(o, &mut noise, &mut frame, &mut sent);
-                        p.send(&frame);
-                        sent.frames[1] += 1;
+                        if damage(o, &mut noise, &mut frame, &mut sent) {
+                            p.send(&frame);
+                            sent.frames[1] += 1;
+                        }
                     }
                 }
             }
@@ -328,10 +355,12 @@ pub fn emulate(o: &Options) -> Result<()> {
                     mag = if out { None } else { Some(pty::Pty::open(&mag_link)?) };
                 }
                 if let Some(p) = mag.as_mut() {
-                    let mut frame = wire::tcm2(&r);
-                    damage(o, &mut noise, &mut frame, &mut sent);
-                    p.send(&frame);
-                    sent.frames[3] += 1;
+                    let distorted = o.distort.iter().any(|(a, d)| t >= *a && t < a + d);
+                    let mut frame = wire::tcm2(&r, distorted);
+                    if damage(o, &mut noise, &mut frame, &mut sent) {
+                        p.send(&frame);
+                        sent.frames[3] += 1;
+                    }
                 }
             }
         }
@@ -348,12 +377,13 @@ pub fn emulate(o: &Options) -> Result<()> {
         + mag.as_ref().map_or(0, |p| p.overflowed);
     drop((imu, gps, mag));
     eprintln!(
-        "strapnav emulate: {}; sent imu {} gps {} baro {} mag {} frames; {} garbage bytes, {} corrupted frames, {} unplugs; {} bytes/records the drivers did not take in time",
+        "strapnav emulate: {}; sent imu {} gps {} baro {} mag {} frames; {} dropped, {} garbage bytes, {} corrupted frames, {} unplugs; {} bytes/records the drivers did not take in time",
         if interrupted { "interrupted" } else { "the dataset's end" },
         sent.frames[0],
         sent.frames[1],
         sent.frames[2],
         sent.frames[3],
+        sent.dropped,
         sent.garbage_bytes,
         sent.corrupted,
         sent.unplugged,

@@ -94,9 +94,11 @@ pub fn nmea_epoch(r: &GpsRow) -> Vec<Vec<u8>> {
     out.iter().map(|b| nmea::sentence(b).into_bytes()).collect()
 }
 
-/// A TCM2 output word with the flux (µT, 0.01 resolution) and a temperature.
-pub fn tcm2(r: &MagRow) -> Vec<u8> {
-    let word = tcm2::Reading { flux: Some(r.flux_ut), temperature: Some(20.0), ..Default::default() };
+/// A TCM2 output word with the flux (µT, 0.01 resolution) and a temperature, and the
+/// distortion flag when `distorted`.
+pub fn tcm2(r: &MagRow, distorted: bool) -> Vec<u8> {
+    let error = if distorted { tcm2::error::DISTORTION } else { 0 };
+    let word = tcm2::Reading { flux: Some(r.flux_ut), temperature: Some(20.0), error, ..Default::default() };
     tcm2::sentence(&word.body()).into_bytes()
 }
 
@@ -163,8 +165,10 @@ mod tests {
         assert_eq!(y.utc_day_s, Some(45_296.25));
 
         let mut t = tcm2::Decoder::new();
-        t.push(&tcm2(&MagRow { t: 1.0, flux_ut: [12.345, -6.789, 40.0] }));
+        t.push(&tcm2(&MagRow { t: 1.0, flux_ut: [12.345, -6.789, 40.0] }, false));
+        t.push(&tcm2(&MagRow { t: 1.1, flux_ut: [12.345, -6.789, 40.0] }, true));
         let z = t.next_reading().unwrap_or_default();
         assert_eq!(z.flux, Some([12.35, -6.79, 40.0]));
+        assert!(z.flux_ok() && !t.next_reading().unwrap_or_default().flux_ok());
     }
 }

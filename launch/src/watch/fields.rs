@@ -267,10 +267,9 @@ impl Fields for m::ModeChange {
 impl Fields for m::Health {
     fn fields(&self) -> Vec<Field> {
         let mut f = head(self);
-        let event = match self.event {
-            1 => "died".to_string(),
-            2 => "appeared".to_string(),
-            e => format!("event {e}"),
+        let event = match m::health_event::NAMES.get(self.event as usize) {
+            Some(name) if !name.is_empty() => name.to_string(),
+            _ => format!("event {}", self.event),
         };
         f.push(text("event", event));
         f.push(int("pid", i64::from(self.pid)));

@@ -199,7 +199,7 @@ pub fn run(args: &strapnav_service::Args) -> anyhow::Result<()> {
                     let node = name_bytes(name);
                     health_pub.send(m::Health {
                         t_ns: last_t,
-                        event: 1,
+                        event: m::health_event::DIED,
                         pid: pid as u32,
                         node,
                         ..Default::default()

@@ -154,7 +154,7 @@ impl Bus {
     fn open_services<M: Message>(&self, shape: Shape) -> Result<Services<M>, BusError> {
         let err = |what: &'static str| move |e: String| BusError::Topic { topic: M::TOPIC, what, message: e };
         let name: ServiceName = M::TOPIC.try_into().map_err(|e| err("name the service")(format!("{e:?}")))?;
-        let publishers = if shape.dead_event { MAX_PUBLISHERS } else { shape.ports };
+        let publishers = if shape.dead_event { M::MAX_PUBLISHERS.max(MAX_PUBLISHERS) } else { shape.ports };
         let pubsub = self
             .node
             .service_builder(&name)

@@ -25,6 +25,9 @@ pub mod flags {
     /// On data (`ins/state`): the first state of a strapdown restarted from its checkpoint; the
     /// time since the previous state was the strapdown's absence, not the IMU's silence.
     pub const RESUMED: u32 = 8;
+    /// On data (`mag/sample`): the sensor itself says the sample is unreliable (the TCM2's
+    /// distortion or range error); consumers flag the sensor instead of using it.
+    pub const DEVICE_FAULT: u32 = 16;
 }
 
 /// Bits of `faults` ([`NavSolution::faults`], [`EkfOutput::faults`], [`InsState::faults`]):
@@ -162,6 +165,9 @@ pub trait Message:
     /// The topic never holds its publisher back, in `--fast` runs too (a reader that is slow
     /// misses intermediate messages): the run's start and status.
     const NEVER_BLOCKS: bool = false;
+    /// Publishers the topic admits: a stream's driver and its restarted self, by default;
+    /// `sys/health` also hears every driver about its device.
+    const MAX_PUBLISHERS: usize = 2;
     fn t_ns(&self) -> i64;
     fn seq(&self) -> u64;
     fn flags(&self) -> u32;
@@ -184,10 +190,14 @@ macro_rules! message {
         message!($t, $topic, history = 0, never_blocks = false);
     };
     ($t:ident, $topic:expr, history = $h:expr, never_blocks = $nb:expr) => {
+        message!($t, $topic, history = $h, never_blocks = $nb, publishers = 2);
+    };
+    ($t:ident, $topic:expr, history = $h:expr, never_blocks = $nb:expr, publishers = $p:expr) => {
         impl Message for $t {
             const TOPIC: &'static str = $topic;
             const HISTORY: usize = $h;
             const NEVER_BLOCKS: bool = $nb;
+            const MAX_PUBLISHERS: usize = $p;
             fn t_ns(&self) -> i64 {
                 self.t_ns
             }
@@ -412,16 +422,30 @@ pub struct ModeChange {
 }
 message!(ModeChange, topics::MODE, history = 1, never_blocks = false);
 
-/// Process liveness as the supervisor sees it.
+/// [`Health::event`] codes.
+pub mod health_event {
+    /// A process died (the supervisor).
+    pub const DIED: u32 = 1;
+    /// A process (re)appeared (the supervisor).
+    pub const APPEARED: u32 = 2;
+    /// A driver's device is gone: unplugged, failing, silent (the driver).
+    pub const DEVICE_LOST: u32 = 3;
+    /// A driver's device is back (the driver).
+    pub const DEVICE_BACK: u32 = 4;
+    pub const NAMES: [&str; 5] = ["", "died", "appeared", "device lost", "device back"];
+}
+
+/// Process liveness as the supervisor sees it, and device losses as the drivers see them.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("strapnav::Health::v1")]
 #[repr(C)]
 pub struct Health {
-    /// The supervisor's latest event time when it noticed.
+    /// The supervisor's latest event time when it noticed (a driver's: its stream's).
     pub t_ns: i64,
     pub seq: u64,
     pub flags: u32,
-    /// 1: a process died, 2: a process (re)appeared.
+    /// [`health_event`] code: 1 a process died, 2 a process (re)appeared, 3 a driver's device
+    /// is lost, 4 it is back.
     pub event: u32,
     /// Process id of the node concerned.
     pub pid: u32,
@@ -429,7 +453,8 @@ pub struct Health {
     /// Node name, NUL-padded UTF-8.
     pub node: [u8; 32],
 }
-message!(Health, topics::HEALTH, history = 1, never_blocks = false);
+// the supervisor and up to four drivers, each possibly restarted (×2), and spares
+message!(Health, topics::HEALTH, history = 1, never_blocks = false, publishers = 16);
 
 /// Flow control (`--fast` replay): a subscriber has received every message of `topic` up to
 /// the publisher's sequence number `received`.
@@ -486,6 +511,15 @@ pub struct RunStatus {
 message!(RunStatus, topics::STATUS, history = 1, never_blocks = true);
 
 impl Health {
+    /// The event about `node` (its name cut to 31 bytes).
+    pub fn about(t_ns: i64, event: u32, node: &str, pid: u32) -> Self {
+        let mut name = [0u8; 32];
+        let b = node.as_bytes();
+        let n = b.len().min(31);
+        name[..n].copy_from_slice(&b[..n]);
+        Self { t_ns, event, pid, node: name, ..Default::default() }
+    }
+
     pub fn node_name(&self) -> String {
         let end = self.node.iter().position(|b| *b == 0).unwrap_or(self.node.len());
         String::from_utf8_lossy(&self.node[..end]).into_owned()

@@ -146,6 +146,9 @@ impl BaroSample {
 pub struct MagSample {
     pub t_ns: i64,
     pub flux_ut: Vector3<f64>,
+    /// The sensor itself marks the reading unreliable (a TCM2's distortion or range error):
+    /// it is not fused, and the magnetometer is flagged.
+    pub device_fault: bool,
 }
 
 impl MagSample {

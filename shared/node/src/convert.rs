@@ -74,11 +74,16 @@ pub fn baro_from_msg(b: &m::BaroSample) -> strapnav_nav::BaroSample {
 }
 
 pub fn mag_to_msg(s: &strapnav_nav::MagSample) -> m::MagSample {
-    m::MagSample { t_ns: s.t_ns, flux_ut: s.flux_ut.into(), ..Default::default() }
+    let flags = if s.device_fault { m::flags::DEVICE_FAULT } else { 0 };
+    m::MagSample { t_ns: s.t_ns, flux_ut: s.flux_ut.into(), flags, ..Default::default() }
 }
 
 pub fn mag_from_msg(s: &m::MagSample) -> strapnav_nav::MagSample {
-    strapnav_nav::MagSample { t_ns: s.t_ns, flux_ut: v3(s.flux_ut) }
+    strapnav_nav::MagSample {
+        t_ns: s.t_ns,
+        flux_ut: v3(s.flux_ut),
+        device_fault: s.flags & m::flags::DEVICE_FAULT != 0,
+    }
 }
 
 fn phase_code(p: InsPhase) -> u32 {

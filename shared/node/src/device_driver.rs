@@ -12,7 +12,7 @@ use crate::source::Sample;
 use core::time::Duration;
 use std::time::Instant;
 use strapnav_bus::{Bus, Exit, Pub, mono_ns, termination_requested, timer_loop};
-use strapnav_msgs::{Message, flags};
+use strapnav_msgs::{Health, Message, flags, health_event};
 
 /// Heartbeats say "nothing before this" this far behind the present: a sample may reach the
 /// driver this much after it was taken (an IIO buffer's watermark, a serial line's frame).
@@ -37,6 +37,9 @@ pub(crate) fn drive<M: Message>(
     extract: fn(Sample) -> Option<M>,
 ) -> Result<(), DriverError> {
     let mut publisher: Pub<M> = bus.publisher(spec.expected(M::TOPIC))?;
+    // what becomes of the device, for the supervisor, the recorder and anyone watching
+    let mut health: Pub<Health> = bus.publisher(0)?;
+    let pid = std::process::id();
     if !handshake(&[], &mut [&mut publisher as &mut dyn Outlet], || Ok(()))? {
         return Ok(());
     }
@@ -75,6 +78,7 @@ pub(crate) fn drive<M: Message>(
                     }
                     dev = None;
                     lost = Some(Instant::now());
+                    health.send(Health::about(last_t.max(0), health_event::DEVICE_LOST, name, pid))?;
                     backoff = BACKOFF_FIRST;
                     next_try = Instant::now() + backoff;
                 }
@@ -97,11 +101,14 @@ pub(crate) fn drive<M: Message>(
                     match device::open(sensor, src, latency_ns, speed) {
                         Ok(d) => {
                             match lost.take() {
-                                Some(at) => tracing::info!(
-                                    "{name}: {} is back after {:.1} s",
-                                    d.describe(),
-                                    at.elapsed().as_secs_f64()
-                                ),
+                                Some(at) => {
+                                    tracing::info!(
+                                        "{name}: {} is back after {:.1} s",
+                                        d.describe(),
+                                        at.elapsed().as_secs_f64()
+                                    );
+                                    health.send(Health::about(last_t.max(0), health_event::DEVICE_BACK, name, pid))?;
+                                }
                                 None => tracing::info!("{name}: reading {}", d.describe()),
                             }
                             dev = Some(d);

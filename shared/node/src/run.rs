@@ -177,7 +177,7 @@ impl SourceSpec {
         let axes_ok = |axes: &Option<[String; 3]>, rotation: &Option<[[f64; 3]; 3]>| {
             crate::device::Axes::from_spec(axes.as_ref(), rotation.as_ref())
                 .map(|_| ())
-                .map_err(|e| format!("{}: {e}", key("axes")))
+                .map_err(|e| format!("{}: {e}", key(if axes.is_none() { "rotation" } else { "axes" })))
         };
         match self {
             SourceSpec::Dataset { .. } | SourceSpec::Sim { .. } => Ok(()),

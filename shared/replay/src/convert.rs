@@ -53,7 +53,7 @@ impl ToInput for BaroRow {
 
 impl ToInput for MagRow {
     fn to_input(&self) -> Option<Input> {
-        Some(Input::Mag(MagSample { t_ns: s_to_ns(self.t)?, flux_ut: self.flux_ut.into() }))
+        Some(Input::Mag(MagSample { t_ns: s_to_ns(self.t)?, flux_ut: self.flux_ut.into(), device_fault: false }))
     }
 }
 

@@ -228,6 +228,26 @@ fn a_magnetic_disturbance_is_flagged() {
 }
 
 #[test]
+fn readings_the_magnetometer_itself_flags_are_not_used_and_flag_it() {
+    // a TCM2's distortion flag for 60 s (its driver passes the readings on marked), the flux
+    // itself 15 µT off meanwhile: nothing of it reaches the heading
+    let o = compare(78, Faults::MAG, START..START + 80 * S, |inputs| {
+        for i in inputs.iter_mut() {
+            if let Input::Mag(m) = i
+                && in_window(m.t_ns, START, 60.0)
+            {
+                m.flux_ut.x += 15.0;
+                m.device_fault = true;
+            }
+        }
+    });
+    report("mag flagged by the device 60 s", &o);
+    assert!(o.flagged_after_s.is_some_and(|t| t <= 1.0));
+    assert!(o.faulty.2 <= 1.2 * o.clean.2 + 0.1, "yaw {:.2}° against {:.2}° clean", o.faulty.2, o.clean.2);
+    assert!(o.stats.ekf.mag_disturbed >= 60, "{:?}", o.stats.ekf);
+}
+
+#[test]
 fn a_magnetometer_erring_slowly_does_not_take_the_heading() {
     // ±1.5 µT on the horizontal flux, wandering over 90 and 130 s: no state models it, the
     // field's strength and dip hardly change (no fault to flag), and each fused reading is

@@ -258,6 +258,12 @@ impl Ekf {
         if !mc.enabled {
             return Ok(());
         }
+        if m.device_fault {
+            // the sensor says its field is not the Earth's: flagged as a disturbance is
+            self.stats.mag_disturbed += 1;
+            self.faults.mag_until_ns = Some(m.t_ns + FAULT_FLAG_HOLD_NS);
+            return Ok(());
+        }
         let calibrated = self.mag_cal.apply(&m.flux_ut);
         // (before the estimated iron comes out: its estimate's steps are not the sensor's noise)
         self.mag_noise.on_reading(m.t_ns, &calibrated);

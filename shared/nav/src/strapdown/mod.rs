@@ -321,6 +321,13 @@ impl Strapdown {
         if !self.cfg.mag.enabled {
             return Ok(false);
         }
+        if m.device_fault {
+            // the sensor says its field is not the Earth's: neither levelled on nor steered by
+            if let Some(pi) = &mut self.pi {
+                pi.clear_mag();
+            }
+            return Ok(true);
+        }
         if self.phase == InsPhase::Coarse {
             self.coarse.n_mag += 1;
             self.coarse.mag += m.flux_ut;

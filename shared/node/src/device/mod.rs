@@ -92,7 +92,8 @@ impl Axes {
     fn checked(m: Matrix3<f64>) -> Result<Self, String> {
         let orthonormal = (m * m.transpose() - Matrix3::identity()).abs().max() < 1e-6;
         if !m.iter().all(|x| x.is_finite()) || !orthonormal {
-            return Err(format!("{m}: not a rotation (each sensor axis once; rows orthonormal)"));
+            let rows: Vec<String> = m.row_iter().map(|r| format!("[{}, {}, {}]", r[0], r[1], r[2])).collect();
+            return Err(format!("[{}] is not a rotation (each sensor axis once; rows orthonormal)", rows.join(", ")));
         }
         if m.determinant() < 0.0 {
             return Err("a mirror (determinant −1): flip one more axis's sign".into());

@@ -62,23 +62,26 @@ impl Device for Compass {
                 }
                 continue;
             };
+            // the device says its field is distorted or beyond range: passed on flagged (the
+            // filter leaves it out and flags the magnetometer)
+            let mut flags = 0;
             if !r.flux_ok() {
-                // the device says its field is distorted or beyond range: a fault, not a reading
+                flags = strapnav_msgs::flags::DEVICE_FAULT;
                 self.flagged += 1;
                 if self.flagged == 1 || self.flagged.is_power_of_two() {
                     tracing::warn!(
-                        "{}: error code E{:03X}: {} readings left out",
+                        "{}: error code E{:03X}: {} readings flagged",
                         self.line.path().display(),
                         r.error,
                         self.flagged
                     );
                 }
-                continue;
             }
             let b = self.axes.body(flux.map(|x| x * self.scale));
             out.push(Sample::Mag(strapnav_msgs::MagSample {
                 t_ns: self.stamper.stamp(now),
                 flux_ut: b,
+                flags,
                 ..Default::default()
             }));
         }
