@@ -141,6 +141,9 @@ enum Command {
         /// The receiver's protocol: ubx or nmea.
         #[arg(long, default_value = "ubx")]
         gps: String,
+        /// The barometer on the I²C bus: bmp180 or bmp280.
+        #[arg(long, default_value = "bmp180")]
+        baro: String,
         /// Probability per frame of garbage bytes before it (and, half as often, of a
         /// corrupted frame).
         #[arg(long, default_value_t = 0.0)]
@@ -232,12 +235,13 @@ fn main() -> ExitCode {
         Command::Eval { dataset, solution, json, plots, time_offset } => {
             commands::eval(&dataset, &solution, json.as_deref(), plots.as_deref(), time_offset)
         }
-        Command::Emulate { dataset, link, speed, gps, garbage, drop, unplug, distort, lead } => {
+        Command::Emulate { dataset, link, speed, gps, baro, garbage, drop, unplug, distort, lead } => {
             emulate::emulate(&emulate::Options {
                 dataset,
                 link,
                 speed,
                 gps,
+                baro,
                 garbage,
                 drop,
                 unplug,

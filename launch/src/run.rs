@@ -154,7 +154,10 @@ fn check_sources(sources: &BTreeMap<Sensor, SourceSpec>) -> Result<()> {
                 strapnav_sim::Scenario::load(scenario)?;
             }
             // a device may be plugged in later: its driver keeps trying (and says so)
-            SourceSpec::Serial { .. } | SourceSpec::Iio { .. } | SourceSpec::Bmp180 { .. } => {
+            SourceSpec::Serial { .. }
+            | SourceSpec::Iio { .. }
+            | SourceSpec::Bmp180 { .. }
+            | SourceSpec::Bmp280 { .. } => {
                 spec.check(*s).map_err(anyhow::Error::msg)?;
             }
         }

@@ -11,11 +11,46 @@ mod pty;
 mod wire;
 
 use anyhow::{Context, Result, bail};
+use embedded_hal::i2c::{ErrorType, I2c, Operation};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use strapnav_bus::{mono_ns, termination_requested};
-use strapnav_devices::bmp180;
+use strapnav_devices::{bmp180, bmp280};
+
+/// The barometer chip the emulator's I²C bus carries.
+enum Baro {
+    Bmp180(bmp180::ChipModel),
+    Bmp280(Box<bmp280::ChipModel>),
+}
+
+impl Baro {
+    fn set(&mut self, unplugged: bool, temperature_c: f64, pressure_pa: f64) {
+        match self {
+            Baro::Bmp180(c) => {
+                c.unplugged = unplugged;
+                c.set_conditions(temperature_c, pressure_pa);
+            }
+            Baro::Bmp280(c) => {
+                c.unplugged = unplugged;
+                c.set_conditions(temperature_c, pressure_pa);
+            }
+        }
+    }
+}
+
+impl ErrorType for Baro {
+    type Error = bmp180::ModelError;
+}
+
+impl I2c for Baro {
+    fn transaction(&mut self, address: u8, operations: &mut [Operation<'_>]) -> Result<(), Self::Error> {
+        match self {
+            Baro::Bmp180(c) => c.transaction(address, operations),
+            Baro::Bmp280(c) => c.transaction(address, operations),
+        }
+    }
+}
 use strapnav_io::{BaroRow, Dataset, GpsRow, ImuRow, MagRow};
 
 /// A device's absence: unplugged at dataset time `from_s` for `secs`.
@@ -55,6 +90,8 @@ pub struct Options {
     pub speed: f64,
     /// `ubx` or `nmea`
     pub gps: String,
+    /// `bmp180` or `bmp280`: the chip on the I²C bus
+    pub baro: String,
     /// Probability per frame of garbage before it, and (half of it) of a corrupted frame.
     pub garbage: f64,
     /// Probability per frame (and IMU record) of its loss.
@@ -213,7 +250,11 @@ pub fn emulate(o: &Options) -> Result<()> {
     let mut gps = if streams.gps.is_some() { Some(pty::Pty::open(&gps_link)?) } else { None };
     let mut mag = if streams.mag.is_some() { Some(pty::Pty::open(&mag_link)?) } else { None };
     // the barometer: a chip model on a socket bus, served by a thread
-    let chip = Arc::new(Mutex::new(bmp180::ChipModel::new(bmp180::Calibration::DATASHEET)));
+    let chip = Arc::new(Mutex::new(match o.baro.as_str() {
+        "bmp180" => Baro::Bmp180(bmp180::ChipModel::new(bmp180::Calibration::DATASHEET)),
+        "bmp280" => Baro::Bmp280(Box::new(bmp280::ChipModel::new(bmp280::Calibration::DATASHEET))),
+        other => bail!("--baro {other:?}: bmp180 or bmp280"),
+    }));
     let stop = Arc::new(AtomicBool::new(false));
     let i2c_path = link.join("baro.i2c");
     let server = if streams.baro.is_some() {
@@ -343,8 +384,7 @@ pub fn emulate(o: &Options) -> Result<()> {
             }
             Row::Baro(r) => {
                 if let Ok(mut c) = chip.lock() {
-                    c.unplugged = unplugged(o, "baro", t);
-                    c.set_conditions(r.temperature_c.unwrap_or(15.0), r.pressure_pa);
+                    c.set(unplugged(o, "baro", t), r.temperature_c.unwrap_or(15.0), r.pressure_pa);
                     sent.frames[2] += 1;
                 }
             }

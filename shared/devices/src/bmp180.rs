@@ -322,7 +322,7 @@ impl ChipModel {
 }
 
 /// The smallest `k` in `lo..=hi` with `ok(k)` (`ok` monotonic), `hi` if none.
-fn bisect(mut lo: i64, mut hi: i64, ok: impl Fn(i64) -> bool) -> i64 {
+pub(crate) fn bisect(mut lo: i64, mut hi: i64, ok: impl Fn(i64) -> bool) -> i64 {
     while lo < hi {
         let mid = lo + (hi - lo) / 2;
         if ok(mid) {

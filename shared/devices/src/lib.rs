@@ -7,6 +7,7 @@
 //! a stop.
 
 pub mod bmp180;
+pub mod bmp280;
 pub mod defects;
 pub mod gnss;
 pub mod iio;

@@ -2,7 +2,7 @@
 //! the garbage counted.
 
 use proptest::prelude::*;
-use strapnav_devices::{bmp180, iio, nmea, tcm2, ubx};
+use strapnav_devices::{bmp180, bmp280, iio, nmea, tcm2, ubx};
 
 fn pvt(k: u32) -> ubx::NavPvt {
     ubx::NavPvt { itow_ms: k * 1000, fix_type: 3, flags: 1, lat: k as i32, ..ubx::NavPvt::default() }
@@ -99,6 +99,13 @@ proptest! {
             let _ = c.temperature_dc(i32::from(ut));
             let _ = c.pressure_pa(i32::from(ut), up >> (3 - oss), oss);
         }
+    }
+
+    #[test]
+    fn bmp280_compensation_takes_any_calibration(bytes in proptest::array::uniform24(any::<u8>()), t in 0i32..(1 << 20), p in 0i32..(1 << 20)) {
+        let c = bmp280::Calibration::from_bytes(&bytes);
+        let _ = c.temperature_cdc(t);
+        let _ = c.pressure_q24_8(t, p);
     }
 
     #[test]

@@ -121,6 +121,18 @@ pub enum SourceSpec {
         #[serde(default)]
         rotation: Option<[[f64; 3]; 3]>,
     },
+    /// A Bosch BMP280 on I²C (the BMP180's successor), read in forced mode.
+    Bmp280 {
+        /// `/dev/i2c-N`, or `emulator:PATH`
+        bus: String,
+        #[serde(default = "default_bmp280_address")]
+        address: u8,
+        /// pressure oversampling ×1, 2, 4, 8 or 16
+        #[serde(default = "default_bmp280_oversampling")]
+        oversampling: u8,
+        #[serde(default = "default_baro_rate")]
+        rate_hz: f64,
+    },
     /// A Bosch BMP180 on I²C.
     Bmp180 {
         /// `/dev/i2c-N`, or `emulator:PATH` (the device emulator's chip model on a socket)
@@ -160,6 +172,12 @@ fn default_bmp_address() -> u8 {
 }
 fn default_oversampling() -> u8 {
     3
+}
+fn default_bmp280_address() -> u8 {
+    0x76
+}
+fn default_bmp280_oversampling() -> u8 {
+    16
 }
 fn default_baro_rate() -> f64 {
     10.0
@@ -210,6 +228,28 @@ impl SourceSpec {
                     return Err(format!("sources.{}.kind = \"iio\": IIO capture is the IMU's source", sensor.name()));
                 }
                 axes_ok(axes, rotation)
+            }
+            SourceSpec::Bmp280 { bus, address, oversampling, rate_hz } => {
+                if sensor != Sensor::Baro {
+                    return Err(format!("sources.{}.kind = \"bmp280\": the BMP280 is a barometer", sensor.name()));
+                }
+                if bus.is_empty() {
+                    return Err(format!("{}: /dev/i2c-N or emulator:PATH", key("bus")));
+                }
+                if *address > 0x7F {
+                    return Err(format!(
+                        "{} = {address:#x}: a 7-bit I²C address (0x76, or 0x77 with SDO high)",
+                        key("address")
+                    ));
+                }
+                if ![1, 2, 4, 8, 16].contains(oversampling) {
+                    return Err(format!("{} = {oversampling}: ×1, 2, 4, 8 or 16", key("oversampling")));
+                }
+                // a reading at ×16 takes 41 ms
+                if !(rate_hz.is_finite() && (0.1..=20.0).contains(rate_hz)) {
+                    return Err(format!("{} = {rate_hz}: readings per second, 0.1..=20", key("rate_hz")));
+                }
+                Ok(())
             }
             SourceSpec::Bmp180 { bus, address, oversampling, rate_hz } => {
                 if sensor != Sensor::Baro {

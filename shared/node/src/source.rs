@@ -137,7 +137,7 @@ pub fn open(sensor: Sensor, spec: &SourceSpec, latency_ns: i64) -> Result<Box<dy
             };
             Ok(Box::new(SimSource { sim: Simulation::new(&s, *seed, only)?, sensor }))
         }
-        SourceSpec::Serial { .. } | SourceSpec::Iio { .. } | SourceSpec::Bmp180 { .. } => {
+        SourceSpec::Serial { .. } | SourceSpec::Iio { .. } | SourceSpec::Bmp180 { .. } | SourceSpec::Bmp280 { .. } => {
             Err(SourceError::Device(sensor.name()))
         }
     }

@@ -12,10 +12,19 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The client's error: the bus's kind, and the socket's own failure when there was one.
-#[derive(Debug)]
 pub struct LinkError {
     pub kind: ErrorKind,
     pub io: Option<std::io::Error>,
+}
+
+/// As the drivers' errors show it: what went wrong, in words.
+impl std::fmt::Debug for LinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.io {
+            Some(e) => write!(f, "the bus's socket: {e}"),
+            None => write!(f, "{}", self.kind),
+        }
+    }
 }
 
 impl embedded_hal::i2c::Error for LinkError {

@@ -158,7 +158,10 @@ pub fn open(sensor: Sensor, spec: &SourceSpec, latency_ns: i64, speed: f64) -> R
             Ok(Box::new(iio::Imu::open(sysfs, dev, *setup, axes, stamper)?))
         }
         SourceSpec::Bmp180 { bus, address, oversampling, rate_hz } => {
-            bmp::Barometer::open(bus, *address, *oversampling, *rate_hz, stamper)
+            bmp::open(bmp::Chip::Bmp180, bus, *address, *oversampling, *rate_hz, stamper)
+        }
+        SourceSpec::Bmp280 { bus, address, oversampling, rate_hz } => {
+            bmp::open(bmp::Chip::Bmp280, bus, *address, *oversampling, *rate_hz, stamper)
         }
         SourceSpec::Dataset { .. } | SourceSpec::Sim { .. } => Err(bad("not a device".into())),
     }
