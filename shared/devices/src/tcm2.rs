@@ -89,8 +89,9 @@ pub fn parse(body: &str) -> Result<Reading, ParseError> {
     let mut seen = String::new();
     let mut rest = body;
     while let Some(tag) = rest.chars().next() {
-        let value_end = rest[1..].find(|c: char| TAGS.contains(c)).map_or(rest.len(), |k| k + 1);
-        let value = &rest[1..value_end];
+        let w = tag.len_utf8();
+        let value_end = rest[w..].find(|c: char| TAGS.contains(c)).map_or(rest.len(), |k| k + w);
+        let value = &rest[w..value_end];
         rest = &rest[value_end..];
         if seen.contains(tag) {
             return Err(ParseError::Repeated(tag));

@@ -68,6 +68,11 @@ proptest! {
     }
 
     #[test]
+    fn tcm2_parses_any_string(s in "[CPRXYZTE]\\PC{0,40}") {
+        let _ = tcm2::parse(&s);
+    }
+
+    #[test]
     fn tcm2_words_survive_garbage(
         garbage in proptest::collection::vec("[^$!\r\n]{0,30}", 1..8),
         x in -100.0f64..100.0,

@@ -1,11 +1,11 @@
 //! A GNSS receiver on a serial line: u-blox UBX (NAV-PVT) or NMEA 0183.
 
 use super::serial::Serial;
-use super::{Device, DeviceError, SILENT_AFTER, Stamper};
+use super::{Device, DeviceError, Stamper};
 use crate::run::Protocol;
 use crate::source::Sample;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use strapnav_bus::mono_ns;
 use strapnav_devices::{Defects, GnssFix, nmea, ubx};
 
@@ -53,7 +53,6 @@ pub struct Receiver {
     time: TimeMap,
     decoder: Decoder,
     stamper: Stamper,
-    heard: Instant,
     /// configuration messages the receiver has not acknowledged yet
     unacked: Vec<(u8, u8)>,
     fixes: u64,
@@ -81,7 +80,7 @@ impl Receiver {
             line.write(&ubx::cfg_msg(ubx::NAV_PVT.0, ubx::NAV_PVT.1, 1))?;
             unacked = vec![ubx::CFG_RATE, ubx::CFG_MSG];
         }
-        Ok(Self { line, time: TimeMap::default(), decoder, stamper, heard: Instant::now(), unacked, fixes: 0 })
+        Ok(Self { line, time: TimeMap::default(), decoder, stamper, unacked, fixes: 0 })
     }
 
     fn sample(&mut self, f: &GnssFix, t_ns: i64) -> Sample {
@@ -117,15 +116,8 @@ impl Device for Receiver {
         let bytes = self.line.read(timeout)?;
         let now = mono_ns();
         if bytes.is_empty() {
-            if self.heard.elapsed() > SILENT_AFTER {
-                return Err(DeviceError::Silent {
-                    path: self.line.path().display().to_string(),
-                    secs: self.heard.elapsed().as_secs_f64(),
-                });
-            }
             return Ok(());
         }
-        self.heard = Instant::now();
         let mut fixes = Vec::new();
         match &mut self.decoder {
             Decoder::Ubx(fr) => {

@@ -1,10 +1,10 @@
 //! A PNI TCM2 compass on a serial line: its flux, in the body's axes.
 
 use super::serial::Serial;
-use super::{Axes, Device, DeviceError, SILENT_AFTER, Stamper};
+use super::{Axes, Device, DeviceError, Stamper};
 use crate::source::Sample;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use strapnav_bus::mono_ns;
 use strapnav_devices::{Defects, tcm2};
 
@@ -14,7 +14,6 @@ pub struct Compass {
     axes: Axes,
     scale: f64,
     stamper: Stamper,
-    heard: Instant,
     /// readings the device marked distorted or out of range (left out)
     pub flagged: u64,
     /// output words without the three flux fields (the device's configuration)
@@ -29,7 +28,6 @@ impl Compass {
             axes,
             scale,
             stamper,
-            heard: Instant::now(),
             flagged: 0,
             no_flux: 0,
         })
@@ -41,15 +39,8 @@ impl Device for Compass {
         let bytes = self.line.read(timeout)?;
         let now = mono_ns();
         if bytes.is_empty() {
-            if self.heard.elapsed() > SILENT_AFTER {
-                return Err(DeviceError::Silent {
-                    path: self.line.path().display().to_string(),
-                    secs: self.heard.elapsed().as_secs_f64(),
-                });
-            }
             return Ok(());
         }
-        self.heard = Instant::now();
         self.decoder.push(bytes);
         while let Some(r) = self.decoder.next_reading() {
             let Some(flux) = r.flux else {
