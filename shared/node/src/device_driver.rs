@@ -50,9 +50,13 @@ pub(crate) fn drive<M: Message>(
         return Ok(());
     };
     let speed = start.speed;
-    let heartbeat = Duration::from_secs_f64(spec.timing.heartbeat_s.max(0.01));
+    // heartbeats as often in the run's time as a paced driver's
+    let heartbeat = Duration::from_secs_f64(spec.timing.heartbeat_s.max(0.01) / speed.max(1e-3));
     let mut dev: Option<Box<dyn Device>> = None;
-    let (mut backoff, mut next_try) = (BACKOFF_FIRST, Instant::now());
+    // the back-off in the run's time (emulated devices at --speed X retry X times as often)
+    let scaled = |d: Duration| d.div_f64(speed.max(1e-3));
+    let (first, most) = (scaled(BACKOFF_FIRST), scaled(BACKOFF_MAX));
+    let (mut backoff, mut next_try) = (first, Instant::now());
     let mut lost: Option<Instant> = None;
     let (mut attempts, mut count, mut late, mut losses) = (0u64, 0u64, 0u64, 0u64);
     let mut last_t = i64::MIN;
@@ -79,7 +83,7 @@ pub(crate) fn drive<M: Message>(
                     dev = None;
                     lost = Some(Instant::now());
                     health.send(Health::about(last_t.max(0), health_event::DEVICE_LOST, name, pid))?;
-                    backoff = BACKOFF_FIRST;
+                    backoff = first;
                     next_try = Instant::now() + backoff;
                 }
                 for s in samples.drain(..) {
@@ -122,7 +126,7 @@ pub(crate) fn drive<M: Message>(
                                 );
                             }
                             next_try = now + backoff;
-                            backoff = (backoff * 2).min(BACKOFF_MAX);
+                            backoff = (backoff * 2).min(most);
                         }
                     }
                 } else if !pause((next_try - now).min(heartbeat))? {
