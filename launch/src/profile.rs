@@ -73,6 +73,11 @@ pub struct RunSection {
     /// host's monotonic clock (`OUT/imu.trace.csv`, `OUT/strapdown.trace.csv`; benchmarks).
     #[serde(default)]
     pub trace: bool,
+    /// Subscribers each topic of the run admits, the run's own 1–4 included (outside
+    /// consumers: echo, a vehicle's other processes); default 32. Each place costs each
+    /// publisher of the topic its queue (1024 messages) of shared memory.
+    #[serde(default)]
+    pub max_subscribers: Option<usize>,
 }
 
 /// A whole profile.
@@ -198,6 +203,16 @@ impl Profile {
             && (p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'))
         {
             return Err(format!("run.prefix {p:?}: use letters, digits, '_' and '-'"));
+        }
+        if let Some(n) = self.run.max_subscribers
+            && !strapnav_bus::MAX_SUBSCRIBERS_RANGE.contains(&n)
+        {
+            let r = strapnav_bus::MAX_SUBSCRIBERS_RANGE;
+            return Err(format!(
+                "run.max_subscribers = {n}: expected {} to {} (subscribers per topic, the run's own included)",
+                r.start(),
+                r.end()
+            ));
         }
         Ok(())
     }

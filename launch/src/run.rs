@@ -239,7 +239,12 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     // given one that exists is someone's (a user's folder, another domain's): it stays
     let root_owner = if profile.run.root.is_some() && root.exists() { RootOwner::Given } else { RootOwner::Run };
     std::fs::create_dir_all(&root).with_context(|| format!("run.root {}: cannot create", root.display()))?;
-    let bus = BusConfig { prefix: prefix.clone(), root, lossless: o.fast };
+    let bus = BusConfig {
+        prefix: prefix.clone(),
+        root,
+        lossless: o.fast,
+        max_subscribers: profile.run.max_subscribers.unwrap_or(strapnav_bus::DEFAULT_MAX_SUBSCRIBERS),
+    };
     claim_prefix(&bus, root_owner, &profile, &o.profile)?;
     let date = match profile.run.date {
         Some(d) => d,

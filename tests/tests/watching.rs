@@ -88,7 +88,10 @@ fn a_live_run_is_watched_like_a_ros2_topic() {
         let row = table.lines().find(|l| l.starts_with(topic)).unwrap_or_else(|| panic!("{topic} missing:\n{table}"));
         let cells: Vec<&str> = row.split_whitespace().collect();
         assert_eq!(cells.get(1), Some(&ty), "{row}");
-        let (pubs, subs): (usize, usize) = (cells[2].parse().unwrap_or(0), cells[3].parse().unwrap_or(0));
+        let subs_of = |c: &str| c.split_once('/').and_then(|(n, max)| Some((n.parse().ok()?, max.parse().ok()?)));
+        let (pubs, (subs, max)): (usize, (usize, usize)) =
+            (cells[2].parse().unwrap_or(0), subs_of(cells[3]).unwrap_or((0, 0)));
+        assert_eq!(max, 32, "the places each topic admits: {row}");
         assert_eq!(pubs, 1, "{row}");
         let rate: f64 = cells[5].parse().unwrap_or(-1.0);
         match topic {
@@ -149,11 +152,11 @@ fn echo_waits_for_a_topic_that_appears_later_and_says_so() {
     let dir = out_dir("late-topic-file");
     let spec = strapnav_node::RunSpec {
         launcher_pid: 0,
-        bus: strapnav_node::run::BusConfig {
-            prefix: prefix.clone(),
-            root: std::env::temp_dir().join("strapnav").join(&prefix),
-            lossless: false,
-        },
+        bus: strapnav_node::run::BusConfig::new(
+            prefix.clone(),
+            std::env::temp_dir().join("strapnav").join(&prefix),
+            false,
+        ),
         timing: strapnav_node::run::Timing {
             fast: false,
             speed: 1.0,

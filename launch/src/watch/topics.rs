@@ -100,23 +100,30 @@ pub fn measure(run: &Path, window: Duration) -> Result<Option<Vec<Row>>> {
 
 /// The table a person reads.
 pub fn table(rows: &[Row], window: Duration) -> String {
-    let mut s =
-        format!("{:<24} {:<28} {:>4} {:>4} {:>7}  {}\n", "topic", "type", "pubs", "subs", "history", "rate (msg/s)");
+    let mut s = format!(
+        "{:<24} {:<28} {:>4} {:>8} {:>7}  {}\n",
+        "topic", "type", "pubs", "subs/max", "history", "rate (msg/s)"
+    );
     for r in rows {
         match &r.info {
             Some(i) => {
                 let markers =
                     if r.markers_hz >= 0.05 { format!(" (+{:.1} heartbeats/s)", r.markers_hz) } else { String::new() };
                 s.push_str(&format!(
-                    "{:<24} {:<28} {:>4} {:>4} {:>7}  {:.1}{markers}\n",
-                    r.topic, i.type_name, i.publishers, i.subscribers, i.history, r.rate_hz
+                    "{:<24} {:<28} {:>4} {:>8} {:>7}  {:.1}{markers}\n",
+                    r.topic,
+                    i.type_name,
+                    i.publishers,
+                    format!("{}/{}", i.subscribers, i.max_subscribers),
+                    i.history,
+                    r.rate_hz
                 ));
             }
             None => s.push_str(&format!("{:<24} {:<28}\n", r.topic, "(not created yet)")),
         }
     }
     s.push_str(&format!(
-        "rates measured over {:.1} s of wall time; subscribers exclude this command's own\n",
+        "rates measured over {:.1} s of wall time; subscribers exclude this command's own; max: the places the topic admits\n",
         window.as_secs_f64()
     ));
     s

@@ -147,7 +147,7 @@ mod tests {
             std::fs::create_dir_all(&half_cleaned).unwrap();
             std::fs::write(half_cleaned.join("x_node.details"), "").unwrap();
             std::fs::write(root.join("nodes").join("x.node_monitor"), "").unwrap();
-            let bc = BusConfig { prefix: "snt_files_x_".into(), root: root.clone(), lossless: false };
+            let bc = BusConfig::new("snt_files_x_", root.clone(), false);
             let c = remove_run_files(&bc, owner).unwrap();
             match owner {
                 RootOwner::Run => assert!(!root.exists() && c.left.is_empty(), "{c:?}"),

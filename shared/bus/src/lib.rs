@@ -57,6 +57,12 @@ pub enum BusError {
     Topic { topic: &'static str, what: &'static str, message: String },
     #[error("event loop: {0}")]
     Loop(String),
+    /// A topic's places are all taken (iceoryx2 sizes a service when it is created).
+    #[error(
+        "topic {topic}: all its {max} {what} places are taken (the profile key run.max_subscribers \
+         sets how many a run's topics admit)"
+    )]
+    Full { topic: &'static str, what: &'static str, max: usize },
 }
 
 pub(crate) fn topic_err(topic: &'static str, what: &'static str) -> impl Fn(String) -> BusError {
@@ -75,9 +81,29 @@ pub struct BusConfig {
     /// Lossless delivery with back-pressure (replay `--fast`); otherwise the oldest sample of a
     /// full queue is dropped.
     pub lossless: bool,
+    /// Subscribers each data topic admits, the run's own included (profile key
+    /// `run.max_subscribers`; older run files without it: the default).
+    #[serde(default = "default_max_subscribers")]
+    pub max_subscribers: usize,
+}
+
+/// Subscribers per data topic unless the profile says otherwise (`run.max_subscribers`): room
+/// for a vehicle's consumers beside the run's own 1–4.
+pub const DEFAULT_MAX_SUBSCRIBERS: usize = 32;
+/// The range `run.max_subscribers` may take: each subscriber place costs every publisher of
+/// the topic [`BUFFER`] messages of shared memory.
+pub const MAX_SUBSCRIBERS_RANGE: core::ops::RangeInclusive<usize> = 8..=512;
+
+fn default_max_subscribers() -> usize {
+    DEFAULT_MAX_SUBSCRIBERS
 }
 
 impl BusConfig {
+    /// A run's bus with the default capacity.
+    pub fn new(prefix: impl Into<String>, root: impl Into<PathBuf>, lossless: bool) -> Self {
+        Self { prefix: prefix.into(), root: root.into(), lossless, max_subscribers: DEFAULT_MAX_SUBSCRIBERS }
+    }
+
     fn iceoryx(&self) -> Result<Config, BusError> {
         let mut cfg = Config::default();
         cfg.global.prefix = FileName::new(self.prefix.as_bytes())
@@ -98,7 +124,7 @@ pub type ListenerRef = Listener<ipc::Service>;
 /// Queue sizes: every subscriber keeps up to this many samples per topic.
 pub const BUFFER: usize = 1024;
 pub(crate) const MAX_PUBLISHERS: usize = 2;
-pub(crate) const MAX_SUBSCRIBERS: usize = 8;
+/// Nodes a data topic admits beyond its subscribers (its publishers, watchers that come and go).
 pub(crate) const MAX_NODES: usize = 16;
 /// Event id of "data sent".
 pub(crate) const EV_DATA: EventId = EventId::new(1);

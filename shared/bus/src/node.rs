@@ -2,6 +2,10 @@
 
 use super::ports::AckSub;
 use super::*;
+use iceoryx2::port::listener::ListenerCreateError;
+use iceoryx2::port::subscriber::SubscriberCreateError;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError};
 
 /// A topic's publish-subscribe and event services.
 pub(crate) type Services<M> =
@@ -27,6 +31,8 @@ pub struct Bus {
     pub(crate) node: Node<ipc::Service>,
     pub(crate) cfg: Config,
     pub(crate) lossless: bool,
+    /// Subscribers each data topic admits (`run.max_subscribers`).
+    pub(crate) max_subscribers: usize,
     pub(crate) acker: Rc<Acker>,
 }
 
@@ -98,6 +104,7 @@ impl Bus {
             node,
             cfg,
             lossless: bc.lossless,
+            max_subscribers: bc.max_subscribers,
             acker: Rc::new(Acker { node: id, publisher: RefCell::new(None), seq: Cell::new(0) }),
         };
         // acknowledgements: the credits of lossless runs, and in every run the start-up
@@ -122,10 +129,12 @@ impl Bus {
 
     /// The acknowledgement topic: every process of the run publishes and subscribes it.
     fn ack_service(&self) -> Result<Services<Ack>, BusError> {
+        // every process of the run and every watcher of it that subscribes with this crate
+        let ports = self.max_subscribers + MAX_NODES;
         self.open_services::<Ack>(Shape {
             buffer: ACK_BUFFER,
-            ports: 32,
-            nodes: 32,
+            ports,
+            nodes: ports,
             safe_overflow: true,
             dead_event: false,
             history: 0,
@@ -142,8 +151,8 @@ impl Bus {
     fn service<M: Message>(&self) -> Result<Services<M>, BusError> {
         self.open_services::<M>(Shape {
             buffer: BUFFER,
-            ports: MAX_SUBSCRIBERS,
-            nodes: MAX_NODES,
+            ports: self.max_subscribers,
+            nodes: self.max_subscribers + MAX_NODES,
             safe_overflow: !self.lossless_for::<M>(),
             dead_event: true,
             history: M::HISTORY,
@@ -167,7 +176,12 @@ impl Bus {
             .max_nodes(shape.nodes)
             .enable_safe_overflow(shape.safe_overflow)
             .open_or_create()
-            .map_err(|e| err("open the publish-subscribe service")(format!("{e:?}")))?;
+            .map_err(|e| match e {
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    PublishSubscribeOpenError::ExceedsMaxNumberOfNodes,
+                ) => BusError::Full { topic: M::TOPIC, what: "node", max: shape.nodes },
+                e => err("open the publish-subscribe service")(format!("{e:?}")),
+            })?;
         // same name, event pattern: who sent what (and, for data topics, who died)
         let builder = self
             .node
@@ -177,7 +191,12 @@ impl Bus {
             .max_listeners(shape.ports)
             .max_nodes(shape.nodes);
         let builder = if shape.dead_event { builder.notifier_dead_event(EV_NOTIFIER_DEAD) } else { builder };
-        let event = builder.open_or_create().map_err(|e| err("open the event service")(format!("{e:?}")))?;
+        let event = builder.open_or_create().map_err(|e| match e {
+            EventOpenOrCreateError::EventOpenError(EventOpenError::ExceedsMaxNumberOfNodes) => {
+                BusError::Full { topic: M::TOPIC, what: "node", max: shape.nodes }
+            }
+            e => err("open the event service")(format!("{e:?}")),
+        })?;
         Ok((pubsub, event))
     }
 
@@ -241,15 +260,18 @@ impl Bus {
         event: &iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
         buffer: usize,
     ) -> Result<Sub<M>, BusError> {
-        let subscriber = pubsub
-            .subscriber_builder()
-            .buffer_size(buffer)
-            .create()
-            .map_err(|e| topic_err(M::TOPIC, "create the subscriber")(format!("{e:?}")))?;
-        let listener = event
-            .listener_builder()
-            .create()
-            .map_err(|e| topic_err(M::TOPIC, "create the listener")(format!("{e:?}")))?;
+        let subscriber = pubsub.subscriber_builder().buffer_size(buffer).create().map_err(|e| match e {
+            SubscriberCreateError::ExceedsMaxSupportedSubscribers => {
+                BusError::Full { topic: M::TOPIC, what: "subscriber", max: pubsub.static_config().max_subscribers() }
+            }
+            e => topic_err(M::TOPIC, "create the subscriber")(format!("{e:?}")),
+        })?;
+        let listener = event.listener_builder().create().map_err(|e| match e {
+            ListenerCreateError::ExceedsMaxSupportedListeners => {
+                BusError::Full { topic: M::TOPIC, what: "listener", max: event.static_config().max_listeners() }
+            }
+            e => topic_err(M::TOPIC, "create the listener")(format!("{e:?}")),
+        })?;
         let sub = Sub {
             subscriber,
             listener,

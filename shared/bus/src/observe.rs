@@ -51,11 +51,17 @@ impl Bus {
         let factory = match self.node.service_builder(&name).publish_subscribe::<M>().open() {
             Ok(p) => p,
             Err(PublishSubscribeOpenError::DoesNotExist) => return Ok(None),
+            Err(PublishSubscribeOpenError::ExceedsMaxNumberOfNodes) => {
+                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.max_subscribers + MAX_NODES });
+            }
             Err(e) => return Err(topic_err(M::TOPIC, "open the publish-subscribe service")(format!("{e:?}"))),
         };
         let event = match self.node.service_builder(&name).event().open() {
             Ok(e) => e,
             Err(EventOpenError::DoesNotExist) => return Ok(None),
+            Err(EventOpenError::ExceedsMaxNumberOfNodes) => {
+                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.max_subscribers + MAX_NODES });
+            }
             Err(e) => return Err(topic_err(M::TOPIC, "open the event service")(format!("{e:?}"))),
         };
         // whatever buffer the creator allowed, up to ours

@@ -8,7 +8,7 @@ use strapnav_msgs::{ModeChange, mode};
 #[test]
 fn a_late_subscriber_gets_the_last_mode_at_once() {
     let prefix = format!("snh{}_", std::process::id());
-    let bc = BusConfig { root: std::env::temp_dir().join("strapnav-test").join(&prefix), prefix, lossless: false };
+    let bc = BusConfig::new(prefix.clone(), std::env::temp_dir().join("strapnav-test").join(&prefix), false);
     let publisher_bus = Bus::open(&bc, "supervisor").unwrap();
     let mut p = publisher_bus.publisher::<ModeChange>(0).unwrap();
     p.send(ModeChange { t_ns: 5, mode: mode::ALIGN, ..Default::default() }).unwrap();

@@ -7,7 +7,7 @@ use strapnav_msgs::{ImuSample, Message, flags};
 /// A lossless bus of its own for one test (`tag` keeps the tests' prefixes apart).
 fn lossless_bus(tag: &str) -> BusConfig {
     let prefix = format!("{tag}{}_", std::process::id());
-    BusConfig { root: std::env::temp_dir().join("strapnav-test").join(&prefix), prefix, lossless: true }
+    BusConfig::new(prefix.clone(), std::env::temp_dir().join("strapnav-test").join(&prefix), true)
 }
 
 #[test]

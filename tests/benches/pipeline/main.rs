@@ -4,12 +4,16 @@
 //!   clock), p50/p99/max, live at 100 Hz and 1 kHz, beside a bare iceoryx2 chain with the same
 //!   processes, topics, hops and rates ([`bare`]);
 //! - CPU of each process over the same live window at 100 Hz, from /proc, beside the bare chain;
-//! - `--fast` replay throughput (IMU samples/s) beside `strapnav solve` on the same dataset.
+//! - `--fast` replay throughput (IMU samples/s) beside `strapnav solve` on the same dataset;
+//! - latency from an IMU sample published to its solution received by an outside consumer,
+//!   alone and with 20 other consumers attached, and the CPU each consumer costs
+//!   ([`consumers`]).
 //!
-//! `cargo bench -p strapnav-system-tests [-- latency|throughput]` (both by default); the
+//! `cargo bench -p strapnav-system-tests [-- latency|throughput|consumers]` (all by default); the
 //! report is printed as Markdown tables. Nothing here asserts: figures go in the README.
 
 mod bare;
+mod consumers;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -39,6 +43,18 @@ fn main() -> ExitCode {
             }
         };
     }
+    if args.first().is_some_and(|a| a == "--consumer") {
+        return match consumers::ConsumerArgs::parse(&args[1..])
+            .map_err(Into::into)
+            .and_then(|a| consumers::consumer(&a))
+        {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("consumer: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     let picked: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
     let want = |k: &str| picked.is_empty() || picked.iter().any(|p| p.as_str() == k);
     let _ = strapnav_system_tests::bins();
@@ -47,6 +63,9 @@ fn main() -> ExitCode {
     }
     if want("throughput") {
         throughput();
+    }
+    if want("consumers") {
+        crowd();
     }
     ExitCode::SUCCESS
 }
@@ -272,8 +291,13 @@ fn read_trace(path: &Path) -> Vec<(i64, i64)> {
 
 /// Solution stamp − IMU stamp (µs), matched by event time, the first seconds left out.
 fn latency(out: &Path) -> Vec<f64> {
+    latency_to(out, "strapdown.trace.csv")
+}
+
+/// Stamp of `trace` − IMU stamp (µs), matched by event time, the first seconds left out.
+fn latency_to(out: &Path, trace: &str) -> Vec<f64> {
     let imu: HashMap<i64, i64> = read_trace(&out.join("imu.trace.csv")).into_iter().collect();
-    let sol = read_trace(&out.join("strapdown.trace.csv"));
+    let sol = read_trace(&out.join(trace));
     let t0 = sol.first().map_or(0, |s| s.0);
     let lat: Vec<f64> = sol
         .iter()
@@ -284,6 +308,116 @@ fn latency(out: &Path) -> Vec<f64> {
         eprintln!("no latency samples in {}", out.display());
     }
     lat
+}
+
+// ---------------------------------------------------------------------------------------------
+// live: consumers
+
+/// Other consumers attached beside the measured one.
+const CROWD: usize = 20;
+
+struct Crowd {
+    /// IMU published → solution received by the measured consumer (µs)
+    lat: Vec<f64>,
+    /// CPU % of the run's processes together, and of each consumer
+    pipeline_cpu: f64,
+    consumer_cpu: Vec<f64>,
+}
+
+fn crowd() {
+    let data = dataset(100);
+    let (mut alone, mut with) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        alone.push(live_with_consumers(&data, 0));
+        with.push(live_with_consumers(&data, CROWD));
+    }
+    let pool = |runs: Vec<Crowd>| {
+        let n = runs.len().max(1) as f64;
+        let mut all = Crowd { lat: Vec::new(), pipeline_cpu: 0.0, consumer_cpu: Vec::new() };
+        for r in runs {
+            all.lat.extend(r.lat);
+            all.pipeline_cpu += r.pipeline_cpu / n;
+            all.consumer_cpu.extend(r.consumer_cpu);
+        }
+        all
+    };
+    let (alone, with) = (pool(alone), pool(with));
+    let (a, w) = (stats(&alone.lat), stats(&with.lat));
+    println!(
+        "\n### An outside consumer's latency, IMU sample published → solution received (µs, live, 100 Hz, 1× real time, {ROUNDS} rounds)\n"
+    );
+    println!("| other consumers attached | p50 / p99 / max | ratio p50 / p99 | samples |");
+    println!("|---|---|---|---|");
+    println!("| 0 | {:.0} / {:.0} / {:.0} | 1.00 / 1.00 | {} |", a.0, a.1, a.2, a.3);
+    println!("| {CROWD} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {} |", w.0, w.1, w.2, w.0 / a.0, w.1 / a.1, w.3);
+    let each = |c: &[f64]| c.iter().sum::<f64>() / c.len().max(1) as f64;
+    println!(
+        "\n### CPU per consumer (% of one core, {:.0}–{:.0} s of each run, mean of {ROUNDS})\n",
+        CPU_WINDOW_S.0, CPU_WINDOW_S.1
+    );
+    println!("| | 0 others | {CROWD} others | per added consumer |");
+    println!("|---|---|---|---|");
+    println!(
+        "| strapnav's processes, together | {:.2} | {:.2} | {:+.3} |",
+        alone.pipeline_cpu,
+        with.pipeline_cpu,
+        (with.pipeline_cpu - alone.pipeline_cpu) / CROWD as f64
+    );
+    println!("| a consumer itself | {:.2} | {:.2} | – |", each(&alone.consumer_cpu), each(&with.consumer_cpu));
+}
+
+fn live_with_consumers(data: &Path, others: usize) -> Crowd {
+    let args = [
+        "--dataset".to_string(),
+        data.display().to_string(),
+        "--speed".into(),
+        "1".into(),
+        "--set".into(),
+        "run.trace=true".into(),
+        "--set".into(),
+        "nav.align.duration_s=20".into(),
+    ];
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let started = Instant::now();
+    let run = Run::start(&format!("bench-crowd-{others}"), PROFILE, &argv);
+    let out = run.out.clone();
+    let root_dir = std::env::temp_dir().join("strapnav").join(&run.prefix);
+    let exe = std::env::current_exe().unwrap_or_default();
+    let mut children: Vec<Child> = Vec::new();
+    for k in 0..=others {
+        let a = consumers::ConsumerArgs {
+            prefix: run.prefix.clone(),
+            root: root_dir.display().to_string(),
+            out: if k == 0 { out.join("consumer.trace.csv").display().to_string() } else { "-".into() },
+            limit_s: DURATION_S + 60.0,
+        };
+        match Command::new(&exe).args(a.to_args()).stdout(Stdio::null()).spawn() {
+            Ok(c) => children.push(c),
+            Err(e) => eprintln!("consumer {k}: {e}"),
+        }
+    }
+    let pids: Vec<i32> = children.iter().map(|c| c.id() as i32).collect();
+    let cpu = cpu_window(started, || {
+        let mut v = named(&out);
+        v.extend(pids.iter().map(|&p| ("consumer".to_string(), p)));
+        v
+    });
+    let done = run.wait();
+    if !done.status.success() {
+        eprintln!("strapnav run failed:\n{}", done.stderr);
+    }
+    for mut c in children {
+        match c.wait() {
+            Ok(s) if s.success() => {}
+            other => eprintln!("a consumer ended: {other:?}"),
+        }
+    }
+    let (cons, ours): (Vec<_>, Vec<_>) = cpu.into_iter().partition(|(n, _)| n == "consumer");
+    Crowd {
+        lat: latency_to(&out, "consumer.trace.csv"),
+        pipeline_cpu: ours.iter().map(|(_, c)| c).sum(),
+        consumer_cpu: cons.into_iter().map(|(_, c)| c).collect(),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
