@@ -322,9 +322,10 @@ fn summary_line(o: &crate::run::RunOutcome, wall_s: f64) -> String {
             o.solution.display()
         ),
         None => format!(
-            "run finished: {} of event time in {wall_s:.1} s{pace}; {rows}; output in {}",
+            "run finished: {} of event time in {wall_s:.1} s{pace}; {rows}; output in {}{}",
             covered.map(|c| format!("{c:.1} s")).unwrap_or_else(|| "no solution".into()),
-            o.out.display()
+            o.out.display(),
+            if o.recording.is_some() { " (recording: run.mcap)" } else { "" }
         ),
     }
 }

@@ -9,6 +9,7 @@ mod monitor;
 mod procs;
 mod profile;
 mod progress;
+mod record;
 mod run;
 mod say;
 mod watch;
@@ -178,6 +179,21 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Export a run (its output directory, its run.mcap, or a messages.log) as the solution's
+    /// CSV, a track for maps and GIS (KML, GPX, GeoJSON), or a log as an MCAP recording.
+    Export {
+        /// A run's output directory, a .mcap recording, or a recorder's messages.log.
+        src: PathBuf,
+        /// csv (solution.csv), kml, gpx, geojson, or mcap (from a messages.log).
+        #[arg(long)]
+        format: String,
+        /// Output file (default: beside the source: solution.csv, track.kml, run.mcap, …).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Tracks: one point per this many seconds of event time (0: every solution).
+        #[arg(long, default_value_t = 1.0)]
+        every: f64,
+    },
     /// Import another format's recording as a dataset directory (docs/tools.md, "Importing
     /// recordings").
     Import {
@@ -250,6 +266,7 @@ fn main() -> ExitCode {
             })
         }
         Command::Allan { dataset, from, to, out } => allan::allan(&dataset, from, to, &out),
+        Command::Export { src, format, out, every } => record::export(&src, &format, out.as_deref(), every),
         Command::Import { format, src, out, imu_axes } => commands::import(&format, &src, &out, imu_axes.as_deref()),
     };
     match result {

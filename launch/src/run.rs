@@ -37,6 +37,8 @@ pub struct RunOutcome {
     pub interrupted: Option<i32>,
     /// What the export wrote (rows, modes, the last row's time).
     pub export: strapnav_node::log::ExportSummary,
+    /// The run's recording (`OUT/run.mcap`), unless it could not be made.
+    pub recording: Option<PathBuf>,
     /// Event times of the first and last IMU sample of the sources, when known.
     pub span_s: Option<(f64, f64)>,
     /// Wall time from starting the processes to their end (s; building them is not in it).
@@ -333,19 +335,19 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
     }
     // what was recorded is exported however the run ended
     let solution = out.join("solution.csv");
-    let exported = strapnav_node::log::export_solution(&spec.out.log, &solution);
+    let exported = crate::record::record_run(&spec, &out.join("run.toml"), &profile.run.name, &solution);
     if let Err(failure) = result {
         return Err(match exported {
-            Ok(x) => failure.context(format!(
+            Ok((x, _)) => failure.context(format!(
                 "the run failed; what was recorded is exported: {} ({} rows, to t = {:.2} s)",
                 solution.display(),
                 x.rows,
                 x.last_t_s.unwrap_or(0.0)
             )),
-            Err(e) => failure.context(format!("the run failed, and nothing could be exported: {e}")),
+            Err(e) => failure.context(format!("the run failed, and nothing could be exported: {e:#}")),
         });
     }
-    let summary = exported?;
+    let (summary, recording) = exported?;
     tracing::debug!("launcher: peak memory {:.1} MiB (the run and its export)", strapnav_bus::peak_rss_mib());
     if summary.out_of_order > 0 {
         tracing::warn!(
@@ -370,7 +372,7 @@ pub fn run(o: &RunOptions) -> Result<RunOutcome> {
         None => reference_dataset(&profile.sources, &out)?,
         Some(_) => None,
     };
-    Ok(RunOutcome { out, solution, reference, interrupted, export: summary, span_s, wall_s })
+    Ok(RunOutcome { out, solution, reference, interrupted, export: summary, recording, span_s, wall_s })
 }
 
 /// The drivers: the processes whose streams start the pipeline (stopped first on an interrupt).

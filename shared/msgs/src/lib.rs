@@ -168,6 +168,11 @@ pub trait Message:
     /// Publishers the topic admits: a stream's driver and its restarted self, by default;
     /// `sys/health` also hears every driver about its device.
     const MAX_PUBLISHERS: usize = 2;
+    /// The type's name on the wire and in recordings (`strapnav::ImuSample::v1`).
+    fn wire_type_name() -> &'static str {
+        // SAFETY: iceoryx2's type name is the `#[type_name]` string; nothing else is touched
+        unsafe { <Self as ZeroCopySend>::type_name() }
+    }
     fn t_ns(&self) -> i64;
     fn seq(&self) -> u64;
     fn flags(&self) -> u32;

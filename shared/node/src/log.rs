@@ -196,24 +196,33 @@ pub struct ExportSummary {
 pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError> {
     // two passes, so memory does not grow with the run: the mode changes first (few), then
     // the solutions streamed out in the order they were recorded (the strapdown's, in time)
-    let mut modes = Vec::new();
-    for f in LogReader::open(log)? {
-        if let Some(m) = f.decode::<ModeChange>()
-            && !m.is_marker()
-            && !m.is_end()
-        {
-            modes.push(convert::mode_from_msg(&m));
-        }
-    }
-    modes.sort_by_key(|m| m.t_ns);
+    let modes = LogReader::open(log)?.filter_map(|f| f.decode::<ModeChange>()).collect();
     let mut reader = LogReader::open(log)?;
+    let mut frames = 0u64;
+    let solutions = reader.by_ref().inspect(|_| frames += 1).filter_map(|f| f.decode::<NavSolution>());
+    let mut summary = write_solution_csv(modes, solutions, csv)?;
+    summary.frames = frames;
+    summary.corrupt = reader.corrupt;
+    summary.truncated = reader.truncated;
+    Ok(summary)
+}
+
+/// `solution.csv` from recorded mode changes and solutions (in the order recorded; markers
+/// are passed over): each row with the mode the supervisor held at its time. The summary's
+/// `frames`, `corrupt` and `truncated` are the caller's to fill.
+pub fn write_solution_csv(
+    modes: Vec<ModeChange>,
+    solutions: impl Iterator<Item = NavSolution>,
+    csv: &Path,
+) -> Result<ExportSummary, LogError> {
+    let mut modes: Vec<_> =
+        modes.iter().filter(|m| !m.is_marker() && !m.is_end()).map(convert::mode_from_msg).collect();
+    modes.sort_by_key(|m| m.t_ns);
     let mut w = CsvWriter::<SolutionRow>::create(csv)?;
-    let (mut frames, mut rows, mut out_of_order) = (0u64, 0u64, 0u64);
+    let (mut rows, mut out_of_order) = (0u64, 0u64);
     let mut mode_rows = [0u64; 4];
     let mut last_t: Option<i64> = None;
-    for f in reader.by_ref() {
-        frames += 1;
-        let Some(s) = f.decode::<NavSolution>() else { continue };
+    for s in solutions {
         if s.is_marker() || s.is_end() {
             continue;
         }
@@ -235,11 +244,11 @@ pub fn export_solution(log: &Path, csv: &Path) -> Result<ExportSummary, LogError
     }
     w.finish()?;
     Ok(ExportSummary {
-        frames,
+        frames: 0,
         rows,
         mode_changes: modes.len() as u64,
-        corrupt: reader.corrupt,
-        truncated: reader.truncated,
+        corrupt: 0,
+        truncated: false,
         out_of_order,
         last_t_s: last_t.map(|t| t as f64 / 1e9),
         mode_rows,
