@@ -86,6 +86,34 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Install strapnav and every process binary `run` needs into DIR (`cargo strapnav install
+    /// /usr/local/bin` builds them first), and the launch profiles into DIR/../share/strapnav/.
+    Install {
+        /// Where the binaries go (e.g. /usr/local/bin, ~/.local/bin).
+        dir: PathBuf,
+    },
+    /// Replay a recording's sensor streams through a new run (like `ros2 bag play`), with the
+    /// recorded run's navigation configuration.
+    Play {
+        /// A run's recording (OUT/run.mcap).
+        recording: PathBuf,
+        /// Launch profile with dataset sources (default: launch/replay.toml, or
+        /// launch/replay-imu-gps.toml for a recording without barometer or magnetometer).
+        #[arg(long)]
+        profile: Option<PathBuf>,
+        /// Output directory of the new run (the played dataset goes in OUT/played/).
+        #[arg(long, default_value = "out/play")]
+        out: PathBuf,
+        /// Replay as fast as the pipeline can go (lossless, deterministic).
+        #[arg(long, conflicts_with = "speed")]
+        fast: bool,
+        /// Pace the replay at X times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Override a key after the recorded configuration (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Print a topic of a running run, one message a line with units (like `ros2 topic echo`).
     Echo {
         /// imu, gps, baro, mag, ins, ekf, solution, mode, health, status or start (or the
@@ -231,6 +259,15 @@ fn main() -> ExitCode {
         Command::Run { profile, dataset, out, fast, speed, sets } => {
             let build_services = cli.build_services;
             match commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets, build_services }) {
+                Ok(Some(signal)) => return signal_exit(signal),
+                Ok(None) => Ok(()),
+                Err(e) => Err(e),
+            }
+        }
+        Command::Install { dir } => build::install(&dir, cli.build_services),
+        Command::Play { recording, profile, out, fast, speed, sets } => {
+            let build_services = cli.build_services;
+            match record::play(record::PlayOptions { recording, profile, out, fast, speed, sets, build_services }) {
                 Ok(Some(signal)) => return signal_exit(signal),
                 Ok(None) => Ok(()),
                 Err(e) => Err(e),

@@ -177,3 +177,81 @@ fn tempdir_file(base: &Path, name: &str) -> PathBuf {
     let dir = if base.as_os_str().is_empty() { std::env::temp_dir() } else { base.to_path_buf() };
     dir.join(format!(".{}.{name}", std::process::id()))
 }
+
+/// `strapnav play RUN.mcap`: the recording's sensor streams through a new run, as the drivers
+/// would publish them (like `ros2 bag play`): they are written out as a dataset directory
+/// (`OUT/played/`) that the profile's dataset drivers replay, live at `--speed` or `--fast`.
+/// The navigation runs with the recorded run's configuration (its attached `run.toml`), the
+/// sensors' latencies set to 0 (the recorded times have them taken off already), then `sets`.
+pub struct PlayOptions {
+    pub recording: PathBuf,
+    pub profile: Option<PathBuf>,
+    pub out: PathBuf,
+    pub fast: bool,
+    pub speed: f64,
+    pub sets: Vec<String>,
+    pub build_services: bool,
+}
+
+pub fn play(o: PlayOptions) -> Result<Option<i32>> {
+    let rec = strapnav_record::Recorded::open(&o.recording)?;
+    let played = o.out.join("played");
+    if played.exists() {
+        std::fs::remove_dir_all(&played).with_context(|| format!("{}: cannot replace", played.display()))?;
+    }
+    let name = o.recording.file_stem().and_then(|n| n.to_str()).unwrap_or("played").to_string();
+    let x = strapnav_record::play::to_dataset(&rec, &played, &name)?;
+    crate::say::say!(
+        "{}: {} IMU, {} GPS, {} barometer, {} magnetometer messages to play{}",
+        o.recording.display(),
+        x.imu,
+        x.gps,
+        x.baro,
+        x.mag,
+        if x.mag_flagged > 0 {
+            format!(" ({} magnetometer readings the compass flagged left out)", x.mag_flagged)
+        } else {
+            String::new()
+        }
+    );
+    if x.undecodable > 0 {
+        tracing::warn!(
+            "{}: {} sensor messages did not read as their type and are not played",
+            o.recording.display(),
+            x.undecodable
+        );
+    }
+    let profile = match o.profile {
+        Some(p) => p,
+        None if x.baro > 0 && x.mag > 0 => PathBuf::from("launch/replay.toml"),
+        None => PathBuf::from("launch/replay-imu-gps.toml"),
+    };
+    // the recorded run's navigation configuration, latencies off, then the command line's
+    let mut sets = Vec::new();
+    if let Some(text) = rec.attachment("run.toml")? {
+        let spec: RunSpec = toml::from_str(&String::from_utf8_lossy(&text))
+            .with_context(|| format!("{}: its run.toml does not read", o.recording.display()))?;
+        let table = toml::Table::try_from(&spec.nav).context("the recorded navigation configuration")?;
+        for (k, v) in strapnav_nav::config::keys::flatten(&table) {
+            sets.push(format!("nav.{k}={v}"));
+        }
+    } else {
+        tracing::warn!(
+            "{}: no run.toml attached: the navigation runs at the profile's configuration",
+            o.recording.display()
+        );
+    }
+    for s in ["imu", "gps", "baro", "mag"] {
+        sets.push(format!("nav.{s}.latency_s=0"));
+    }
+    sets.extend(o.sets);
+    crate::commands::run(crate::run::RunOptions {
+        profile,
+        dataset: Some(played),
+        out: Some(o.out),
+        fast: o.fast,
+        speed: o.speed,
+        sets,
+        build_services: o.build_services,
+    })
+}

@@ -134,3 +134,37 @@ fn a_run_exports_to_maps_and_a_log_converts_to_a_recording() {
     let e = strapnav_cmd(&["export", &out.join("run.mcap").display().to_string(), "--format", "mcap"]);
     assert!(!e.status.success() && e.stderr.contains("already a recording"), "{}", e.stderr);
 }
+
+#[test]
+fn a_recording_played_through_a_new_run_navigates_as_the_recorded_one_did() {
+    let (out, _, done) = Run::complete("play-src", DRIVE, &["--fast"]);
+    assert!(done.status.success(), "{}", done.stderr);
+    let again = strapnav_system_tests::out_dir("play-again");
+    let played = strapnav_cmd(&[
+        "play",
+        &out.join("run.mcap").display().to_string(),
+        "--fast",
+        "--out",
+        &again.display().to_string(),
+    ]);
+    assert!(played.status.success(), "{}\n{}", played.stdout, played.stderr);
+    assert!(played.stdout.contains(": 16000 IMU, "), "{}", played.stdout);
+    let (a, b) = (
+        strapnav_system_tests::solution(&out.join("solution.csv")),
+        strapnav_system_tests::solution(&again.join("solution.csv")),
+    );
+    assert_eq!(a.len(), b.len());
+    // the same samples at the same times through the same configuration: the same navigation,
+    // up to the GPS's degrees↔radians rounding (below a nanometre)
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.t, x.mode), (y.t, y.mode));
+        let dn = (x.lat_deg - y.lat_deg).to_radians() * 6.4e6;
+        let de = (x.lon_deg - y.lon_deg).to_radians() * 6.4e6 * x.lat_deg.to_radians().cos();
+        if dn.is_finite() && de.is_finite() {
+            worst = worst.max(dn.hypot(de)).max((x.h_m - y.h_m).abs());
+        }
+    }
+    assert!(worst < 1e-3, "the played run is {worst} m off the recorded one");
+    let _ = std::fs::remove_dir_all(&again);
+}

@@ -11,6 +11,7 @@
 pub mod export;
 pub mod foxglove;
 pub mod json;
+pub mod play;
 pub mod read;
 pub mod write;
 

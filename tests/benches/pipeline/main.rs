@@ -319,6 +319,8 @@ const CROWD: usize = 20;
 struct Crowd {
     /// IMU published → solution received by the measured consumer (µs)
     lat: Vec<f64>,
+    /// IMU published → solution published by the strapdown (µs): what the pipeline itself takes
+    published: Vec<f64>,
     /// CPU % of the run's processes together, and of each consumer
     pipeline_cpu: f64,
     consumer_cpu: Vec<f64>,
@@ -333,9 +335,10 @@ fn crowd() {
     }
     let pool = |runs: Vec<Crowd>| {
         let n = runs.len().max(1) as f64;
-        let mut all = Crowd { lat: Vec::new(), pipeline_cpu: 0.0, consumer_cpu: Vec::new() };
+        let mut all = Crowd { lat: Vec::new(), published: Vec::new(), pipeline_cpu: 0.0, consumer_cpu: Vec::new() };
         for r in runs {
             all.lat.extend(r.lat);
+            all.published.extend(r.published);
             all.pipeline_cpu += r.pipeline_cpu / n;
             all.consumer_cpu.extend(r.consumer_cpu);
         }
@@ -343,13 +346,32 @@ fn crowd() {
     };
     let (alone, with) = (pool(alone), pool(with));
     let (a, w) = (stats(&alone.lat), stats(&with.lat));
+    let (pa, pw) = (stats(&alone.published), stats(&with.published));
     println!(
-        "\n### An outside consumer's latency, IMU sample published → solution received (µs, live, 100 Hz, 1× real time, {ROUNDS} rounds)\n"
+        "\n### Latency with outside consumers of the solution (µs, live, 100 Hz, 1× real time, {ROUNDS} rounds)\n"
     );
-    println!("| other consumers attached | p50 / p99 / max | ratio p50 / p99 | samples |");
-    println!("|---|---|---|---|");
-    println!("| 0 | {:.0} / {:.0} / {:.0} | 1.00 / 1.00 | {} |", a.0, a.1, a.2, a.3);
-    println!("| {CROWD} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {} |", w.0, w.1, w.2, w.0 / a.0, w.1 / a.1, w.3);
+    println!(
+        "| other consumers attached | IMU → solution published, p50 / p99 / max | ratio p50 / p99 | IMU → received by one consumer, p50 / p99 / max | ratio p50 / p99 | samples |"
+    );
+    println!("|---|---|---|---|---|---|");
+    println!(
+        "| 0 | {:.0} / {:.0} / {:.0} | 1.00 / 1.00 | {:.0} / {:.0} / {:.0} | 1.00 / 1.00 | {} |",
+        pa.0, pa.1, pa.2, a.0, a.1, a.2, a.3
+    );
+    println!(
+        "| {CROWD} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {:.0} / {:.0} / {:.0} | {:.2} / {:.2} | {} |",
+        pw.0,
+        pw.1,
+        pw.2,
+        pw.0 / pa.0,
+        pw.1 / pa.1,
+        w.0,
+        w.1,
+        w.2,
+        w.0 / a.0,
+        w.1 / a.1,
+        w.3
+    );
     let each = |c: &[f64]| c.iter().sum::<f64>() / c.len().max(1) as f64;
     println!(
         "\n### CPU per consumer (% of one core, {:.0}–{:.0} s of each run, mean of {ROUNDS})\n",
@@ -415,6 +437,7 @@ fn live_with_consumers(data: &Path, others: usize) -> Crowd {
     let (cons, ours): (Vec<_>, Vec<_>) = cpu.into_iter().partition(|(n, _)| n == "consumer");
     Crowd {
         lat: latency_to(&out, "consumer.trace.csv"),
+        published: latency(&out),
         pipeline_cpu: ours.iter().map(|(_, c)| c).sum(),
         consumer_cpu: cons.into_iter().map(|(_, c)| c).collect(),
     }
