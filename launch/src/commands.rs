@@ -217,17 +217,35 @@ pub fn solve(
 }
 
 /// `strapnav import FORMAT SRC OUT`: another format's recording as a dataset.
-pub fn import(format: &str, src: &Path, out: &Path, imu_axes: Option<&str>) -> Result<()> {
+pub fn import(format: &str, src: &Path, out: &Path, imu_axes: Option<&str>, topics: &[String]) -> Result<()> {
     use strapnav_io::import::{AxisMap, Format, import};
     use strum::VariantNames;
-    let f: Format = format.parse().map_err(|_| {
-        anyhow::anyhow!("unknown format {format:?}: the importers read {}", Format::VARIANTS.join(", "))
-    })?;
+    const ROS2: &str = "ros2-bag";
+    let f: Option<Format> = format.parse().ok();
+    if f.is_none() && format != ROS2 {
+        anyhow::bail!("unknown format {format:?}: the importers read {}, {ROS2}", Format::VARIANTS.join(", "));
+    }
+    if !topics.is_empty() && format != ROS2 {
+        anyhow::bail!("--topic is for {ROS2} (a {format} recording names its own streams)");
+    }
     if out.exists() && std::fs::read_dir(out).map(|mut d| d.next().is_some()).unwrap_or(true) {
         anyhow::bail!("{}: exists and is not empty: import into a new directory", out.display());
     }
     let axes = imu_axes.map(|a| a.parse::<AxisMap>().map_err(|e| anyhow::anyhow!("--imu-axes {e}"))).transpose()?;
-    let s = import(f, src, out, axes).with_context(|| format!("importing {} as {format}", src.display()))?;
+    let s = match f {
+        Some(f) => import(f, src, out, axes).with_context(|| format!("importing {} as {format}", src.display()))?,
+        None => {
+            let mut o = strapnav_record::import::ros2::Ros2Options { axes, ..Default::default() };
+            for t in topics {
+                let (k, v) = t
+                    .split_once('=')
+                    .ok_or_else(|| anyhow::anyhow!("--topic {t:?}: expected SENSOR=TOPIC, e.g. imu=/imu/data"))?;
+                o.topics.insert(k.trim().to_string(), v.trim().to_string());
+            }
+            strapnav_record::import::ros2::import(src, out, &o)
+                .with_context(|| format!("importing {} as {format}", src.display()))?
+        }
+    };
     say!(
         "{}: imu {} rows, gps {}, mag {}, baro {}, truth {}",
         out.display(),

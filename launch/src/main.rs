@@ -226,7 +226,9 @@ enum Command {
     /// recordings").
     Import {
         /// The recording's format: comma2k19 (a segment directory of comma.ai's dataset),
-        /// rtklib-imu (an IMU CSV with RTKLIB time tags beside an RTKLIB .pos solution).
+        /// rtklib-imu (an IMU CSV with RTKLIB time tags beside an RTKLIB .pos solution),
+        /// ros2-bag (a rosbag2 MCAP bag: sensor_msgs Imu, NavSatFix, MagneticField,
+        /// FluidPressure).
         format: String,
         /// The recording (file or directory, as the format has it).
         src: PathBuf,
@@ -236,6 +238,10 @@ enum Command {
         /// signed permutation of x, y, z (e.g. -x,y,-z).
         #[arg(long, allow_hyphen_values = true)]
         imu_axes: Option<String>,
+        /// ros2-bag: the topic of a sensor (imu, gps, mag, baro) where the bag has several of
+        /// its type, e.g. --topic imu=/imu/data (repeatable).
+        #[arg(long = "topic", value_name = "SENSOR=TOPIC")]
+        topics: Vec<String>,
     },
 }
 
@@ -304,7 +310,9 @@ fn main() -> ExitCode {
         }
         Command::Allan { dataset, from, to, out } => allan::allan(&dataset, from, to, &out),
         Command::Export { src, format, out, every } => record::export(&src, &format, out.as_deref(), every),
-        Command::Import { format, src, out, imu_axes } => commands::import(&format, &src, &out, imu_axes.as_deref()),
+        Command::Import { format, src, out, imu_axes, topics } => {
+            commands::import(&format, &src, &out, imu_axes.as_deref(), &topics)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -120,7 +120,8 @@ pub(crate) fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: 
     // its own process group: a terminal's Ctrl-C reaches the launcher only, which then stops
     // the run in order (drivers first, so everything recorded up to then is exported)
     cmd.process_group(0);
-    cmd.arg("--run")
+    let child = cmd
+        .arg("--run")
         .arg(run_file)
         .arg("--name")
         .arg(name)
@@ -128,7 +129,21 @@ pub(crate) fn spawn(binary: &Path, run_file: &Path, name: &str, nice: i32, out: 
         .stdout(log.try_clone()?)
         .stderr(log)
         .spawn()
-        .with_context(|| format!("cannot start {}", binary.display()))
+        .with_context(|| format!("cannot start {}", binary.display()))?;
+    // spawn returns after the exec, so the niceness is set (or refused) by now
+    if nice < 0 && niceness(child.id()).is_some_and(|n| n != nice) {
+        tracing::warn!(
+            "process {name}: nice = {nice} is not permitted here (needs CAP_SYS_NICE or RLIMIT_NICE; the systemd unit \
+             grants it): it runs at the default priority"
+        );
+    }
+    Ok(child)
+}
+
+/// A process's niceness (field 19 of /proc/PID/stat).
+fn niceness(pid: u32) -> Option<i32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    stat.rsplit_once(')')?.1.split_whitespace().nth(16)?.parse().ok()
 }
 
 /// What ended a process, in words: the signal that killed it, or its exit code with the error

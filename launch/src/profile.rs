@@ -32,9 +32,12 @@ pub struct Process {
     pub max_restarts: u32,
     #[serde(default = "default_delay")]
     pub restart_delay_s: f64,
-    /// Scheduling niceness (0 normal … 19 lowest): where the cores are contended, a process
-    /// with a higher value yields to the navigation (the profiles give the recorder and the
-    /// supervisor 10, so in `--fast` the strapdown–filter loop gets the cores first).
+    /// Scheduling niceness (−20 highest … 0 normal … 19 lowest): where the cores are
+    /// contended, a process with a higher value yields to the navigation (the profiles give the
+    /// recorder and the supervisor 10, so in `--fast` the strapdown–filter loop gets the cores
+    /// first). Below 0 needs CAP_SYS_NICE (or RLIMIT_NICE); without it the process runs at 0
+    /// and the launcher says so. `launch/devices.toml` puts the IMU driver, the strapdown and
+    /// the filter at −10, ahead of a vehicle's other processes.
     #[serde(default)]
     pub nice: i32,
 }
@@ -187,8 +190,8 @@ impl Profile {
         if names.windows(2).any(|w| w[0] == w[1]) {
             return Err("two processes share a name".into());
         }
-        if let Some(p) = self.processes.iter().find(|p| !(0..=19).contains(&p.nice)) {
-            return Err(format!("process {}: nice = {} must be in 0..=19", p.name, p.nice));
+        if let Some(p) = self.processes.iter().find(|p| !(-20..=19).contains(&p.nice)) {
+            return Err(format!("process {}: nice = {} must be in -20..=19", p.name, p.nice));
         }
         if !self.sources.contains_key(&Sensor::Imu) {
             return Err("[sources.imu] is required".into());

@@ -147,7 +147,7 @@ pub fn render(rows: &[SolutionRow], format: Format, name: &str, every_s: f64) ->
 /// Write the track of `rows` to `path`.
 pub fn write(rows: &[SolutionRow], format: Format, name: &str, every_s: f64, path: &Path) -> Result<(), RecordError> {
     std::fs::write(path, render(rows, format, name, every_s))
-        .map_err(|source| RecordError::Io { path: path.into(), source })
+        .map_err(|source| RecordError::Io { path: path.into(), error: source })
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 
 pub mod export;
 pub mod foxglove;
+pub mod import;
 pub mod json;
 pub mod play;
 pub mod read;
@@ -22,8 +23,8 @@ use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{path}: MCAP: {message}")]
     Mcap { path: PathBuf, message: String },
     #[error("{path}: JSON: {message}")]

@@ -21,7 +21,7 @@ pub struct Undecodable {
 
 impl Recorded {
     pub fn open(path: &Path) -> Result<Self, RecordError> {
-        let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: path.into(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: path.into(), error: source })?;
         Ok(Self { path: path.into(), bytes })
     }
 

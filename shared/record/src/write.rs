@@ -48,7 +48,7 @@ impl Recording {
     /// A new recording at `path`, with `metadata` (the run's name, date, …) as its
     /// `strapnav.run` metadata record.
     pub fn create(path: &Path, metadata: BTreeMap<String, String>) -> Result<Self, RecordError> {
-        let f = File::create(path).map_err(|source| RecordError::Io { path: path.into(), source })?;
+        let f = File::create(path).map_err(|source| RecordError::Io { path: path.into(), error: source })?;
         let mut w = mcap::WriteOptions::new()
             .profile(PROFILE)
             .library(concat!("strapnav ", env!("CARGO_PKG_VERSION")))

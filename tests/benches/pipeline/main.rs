@@ -326,13 +326,43 @@ struct Crowd {
     consumer_cpu: Vec<f64>,
 }
 
+/// The replay profile with the IMU driver, the strapdown and the filter at niceness −10, as
+/// `launch/devices.toml` deploys them on a vehicle (ahead of its other processes).
+fn prioritised_profile() -> PathBuf {
+    let text = std::fs::read_to_string(root().join(PROFILE)).unwrap_or_default();
+    let mut out = String::new();
+    for line in text.lines() {
+        out.push_str(line);
+        out.push('\n');
+        if ["strapnav-imu", "strapnav-strapdown", "strapnav-ekf"].iter().any(|b| line == format!("binary = \"{b}\"")) {
+            out.push_str("nice = -10\n");
+        }
+    }
+    let path = out_dir("bench-profile").join("replay-prioritised.toml");
+    if let Err(e) = std::fs::write(&path, out) {
+        eprintln!("{}: {e}", path.display());
+    }
+    path
+}
+
 fn crowd() {
     let data = dataset(100);
-    let (mut alone, mut with) = (Vec::new(), Vec::new());
-    for _ in 0..ROUNDS {
-        alone.push(live_with_consumers(&data, 0));
-        with.push(live_with_consumers(&data, CROWD));
+    let prioritised = prioritised_profile();
+    let configurations = [
+        ("every process at its profile's niceness (launch/replay.toml)", PathBuf::from(PROFILE)),
+        ("the IMU driver, strapdown and filter at nice −10 (as launch/devices.toml)", prioritised),
+    ];
+    for (what, profile) in &configurations {
+        let (mut alone, mut with) = (Vec::new(), Vec::new());
+        for _ in 0..ROUNDS {
+            alone.push(live_with_consumers(&data, profile, 0));
+            with.push(live_with_consumers(&data, profile, CROWD));
+        }
+        report_crowd(what, alone, with);
     }
+}
+
+fn report_crowd(what: &str, alone: Vec<Crowd>, with: Vec<Crowd>) {
     let pool = |runs: Vec<Crowd>| {
         let n = runs.len().max(1) as f64;
         let mut all = Crowd { lat: Vec::new(), published: Vec::new(), pipeline_cpu: 0.0, consumer_cpu: Vec::new() };
@@ -348,7 +378,7 @@ fn crowd() {
     let (a, w) = (stats(&alone.lat), stats(&with.lat));
     let (pa, pw) = (stats(&alone.published), stats(&with.published));
     println!(
-        "\n### Latency with outside consumers of the solution (µs, live, 100 Hz, 1× real time, {ROUNDS} rounds)\n"
+        "\n### Latency with outside consumers of the solution (µs, live, 100 Hz, 1× real time, {ROUNDS} rounds): {what}\n"
     );
     println!(
         "| other consumers attached | IMU → solution published, p50 / p99 / max | ratio p50 / p99 | IMU → received by one consumer, p50 / p99 / max | ratio p50 / p99 | samples |"
@@ -374,7 +404,7 @@ fn crowd() {
     );
     let each = |c: &[f64]| c.iter().sum::<f64>() / c.len().max(1) as f64;
     println!(
-        "\n### CPU per consumer (% of one core, {:.0}–{:.0} s of each run, mean of {ROUNDS})\n",
+        "\n### CPU per consumer (% of one core, {:.0}–{:.0} s of each run, mean of {ROUNDS}): {what}\n",
         CPU_WINDOW_S.0, CPU_WINDOW_S.1
     );
     println!("| | 0 others | {CROWD} others | per added consumer |");
@@ -388,7 +418,7 @@ fn crowd() {
     println!("| a consumer itself | {:.2} | {:.2} | – |", each(&alone.consumer_cpu), each(&with.consumer_cpu));
 }
 
-fn live_with_consumers(data: &Path, others: usize) -> Crowd {
+fn live_with_consumers(data: &Path, profile: &Path, others: usize) -> Crowd {
     let args = [
         "--dataset".to_string(),
         data.display().to_string(),
@@ -401,7 +431,7 @@ fn live_with_consumers(data: &Path, others: usize) -> Crowd {
     ];
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = Instant::now();
-    let run = Run::start(&format!("bench-crowd-{others}"), PROFILE, &argv);
+    let run = Run::start(&format!("bench-crowd-{others}"), &profile.display().to_string(), &argv);
     let out = run.out.clone();
     let root_dir = std::env::temp_dir().join("strapnav").join(&run.prefix);
     let exe = std::env::current_exe().unwrap_or_default();
