@@ -30,6 +30,21 @@ struct Cli {
     command: Command,
 }
 
+/// How a run goes: its pace and its overrides (`run`, `play`).
+#[derive(clap::Args)]
+struct Pace {
+    /// Replay as fast as the pipeline can go (lossless, deterministic).
+    #[arg(long, conflicts_with = "speed")]
+    fast: bool,
+    /// Pace the sources at X times real time.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Override a key: `nav.…` for the navigation configuration, others into the profile
+    /// (e.g. `sources.gps.kind=dataset`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Simulate a drive and write a dataset directory (truth included).
@@ -75,16 +90,8 @@ enum Command {
         /// Output directory (solution.csv, messages.log, run.toml, one log per process).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Replay as fast as the pipeline can go (lossless, deterministic).
-        #[arg(long, conflicts_with = "speed")]
-        fast: bool,
-        /// Pace the sources at X times real time.
-        #[arg(long, default_value_t = 1.0)]
-        speed: f64,
-        /// Override a key: `nav.…` for the navigation configuration, others into the profile
-        /// (e.g. `sources.gps.kind=dataset`).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        pace: Pace,
     },
     /// Install strapnav and every process binary `run` needs into DIR (`cargo strapnav install
     /// /usr/local/bin` builds them first), and the launch profiles into DIR/../share/strapnav/.
@@ -93,7 +100,7 @@ enum Command {
         dir: PathBuf,
     },
     /// Replay a recording's sensor streams through a new run (like `ros2 bag play`), with the
-    /// recorded run's navigation configuration.
+    /// recorded run's navigation configuration (`--set` applies after it).
     Play {
         /// A run's recording (OUT/run.mcap).
         recording: PathBuf,
@@ -104,15 +111,8 @@ enum Command {
         /// Output directory of the new run (the played dataset goes in OUT/played/).
         #[arg(long, default_value = "out/play")]
         out: PathBuf,
-        /// Replay as fast as the pipeline can go (lossless, deterministic).
-        #[arg(long, conflicts_with = "speed")]
-        fast: bool,
-        /// Pace the replay at X times real time.
-        #[arg(long, default_value_t = 1.0)]
-        speed: f64,
-        /// Override a key after the recorded configuration (as for `run`).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        pace: Pace,
     },
     /// Print a topic of a running run, one message a line with units (like `ros2 topic echo`).
     Echo {
@@ -262,7 +262,7 @@ fn main() -> ExitCode {
         Command::Solve { dataset, out, filter, config, sets, smooth } => {
             commands::solve(&dataset, &out, filter.as_deref(), config.as_deref(), &sets, smooth)
         }
-        Command::Run { profile, dataset, out, fast, speed, sets } => {
+        Command::Run { profile, dataset, out, pace: Pace { fast, speed, sets } } => {
             let build_services = cli.build_services;
             match commands::run(run::RunOptions { profile, dataset, out, fast, speed, sets, build_services }) {
                 Ok(Some(signal)) => return signal_exit(signal),
@@ -271,7 +271,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Install { dir } => build::install(&dir, cli.build_services),
-        Command::Play { recording, profile, out, fast, speed, sets } => {
+        Command::Play { recording, profile, out, pace: Pace { fast, speed, sets } } => {
             let build_services = cli.build_services;
             match record::play(record::PlayOptions { recording, profile, out, fast, speed, sets, build_services }) {
                 Ok(Some(signal)) => return signal_exit(signal),

@@ -215,44 +215,67 @@ pub fn write_solution_csv(
     solutions: impl Iterator<Item = NavSolution>,
     csv: &Path,
 ) -> Result<ExportSummary, LogError> {
-    let mut modes: Vec<_> =
-        modes.iter().filter(|m| !m.is_marker() && !m.is_end()).map(convert::mode_from_msg).collect();
-    modes.sort_by_key(|m| m.t_ns);
-    let mut w = CsvWriter::<SolutionRow>::create(csv)?;
-    let (mut rows, mut out_of_order) = (0u64, 0u64);
-    let mut mode_rows = [0u64; 4];
-    let mut last_t: Option<i64> = None;
+    let mut out = SolutionCsv::create(modes, csv)?;
     for s in solutions {
+        out.push(&s)?;
+    }
+    out.finish()
+}
+
+/// `solution.csv` being written, a solution at a time, with the modes known beforehand.
+pub struct SolutionCsv {
+    modes: Vec<strapnav_nav::messages::ModeChange>,
+    w: CsvWriter<SolutionRow>,
+    rows: u64,
+    out_of_order: u64,
+    mode_rows: [u64; 4],
+    last_t: Option<i64>,
+}
+
+impl SolutionCsv {
+    pub fn create(modes: Vec<ModeChange>, csv: &Path) -> Result<Self, LogError> {
+        let mut modes: Vec<_> =
+            modes.iter().filter(|m| !m.is_marker() && !m.is_end()).map(convert::mode_from_msg).collect();
+        modes.sort_by_key(|m| m.t_ns);
+        Ok(Self { modes, w: CsvWriter::create(csv)?, rows: 0, out_of_order: 0, mode_rows: [0; 4], last_t: None })
+    }
+
+    /// One recorded solution (markers and END are passed over).
+    pub fn push(&mut self, s: &NavSolution) -> Result<(), LogError> {
         if s.is_marker() || s.is_end() {
-            continue;
+            return Ok(());
         }
         // a row not after the last one (a restarted strapdown saying again what it said) is
         // counted, not written: the file stays in time order
-        if last_t.is_some_and(|t| s.t_ns <= t) {
-            out_of_order += 1;
-            continue;
+        if self.last_t.is_some_and(|t| s.t_ns <= t) {
+            self.out_of_order += 1;
+            return Ok(());
         }
-        last_t = Some(s.t_ns);
-        let i = modes.partition_point(|m| m.t_ns <= s.t_ns);
-        let mode = if i == 0 { Mode::Startup } else { modes[i - 1].mode };
-        let row = strapnav_replay::solution_row(&convert::solution_from_msg(&s, mode));
+        self.last_t = Some(s.t_ns);
+        let i = self.modes.partition_point(|m| m.t_ns <= s.t_ns);
+        let mode = if i == 0 { Mode::Startup } else { self.modes[i - 1].mode };
+        let row = strapnav_replay::solution_row(&convert::solution_from_msg(s, mode));
         if let Some(k) = strapnav_io::Mode::ALL.iter().position(|m| *m == row.mode) {
-            mode_rows[k] += 1;
+            self.mode_rows[k] += 1;
         }
-        w.write(&row)?;
-        rows += 1;
+        self.w.write(&row)?;
+        self.rows += 1;
+        Ok(())
     }
-    w.finish()?;
-    Ok(ExportSummary {
-        frames: 0,
-        rows,
-        mode_changes: modes.len() as u64,
-        corrupt: 0,
-        truncated: false,
-        out_of_order,
-        last_t_s: last_t.map(|t| t as f64 / 1e9),
-        mode_rows,
-    })
+
+    pub fn finish(self) -> Result<ExportSummary, LogError> {
+        self.w.finish()?;
+        Ok(ExportSummary {
+            frames: 0,
+            rows: self.rows,
+            mode_changes: self.modes.len() as u64,
+            corrupt: 0,
+            truncated: false,
+            out_of_order: self.out_of_order,
+            last_t_s: self.last_t.map(|t| t as f64 / 1e9),
+            mode_rows: self.mode_rows,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -96,7 +96,7 @@ fn every_topic_reads_back_as_written() {
     same(&ekf, &r.messages::<m::EkfOutput>().unwrap().0);
     same(&health, &r.messages::<m::Health>().unwrap().0);
     let channels = r.channels().unwrap();
-    let count = |t: &str| channels.iter().find(|c| c.0 == t).map(|c| c.2);
+    let count = |t: &str| channels.get(t).copied();
     assert_eq!(count(m::ImuSample::TOPIC), Some(50));
     // no location or pose without a position
     assert_eq!((count("/strapnav/location"), count("/strapnav/pose")), (Some(48), Some(48)));

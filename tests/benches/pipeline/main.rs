@@ -176,19 +176,26 @@ fn dataset(rate: u32) -> PathBuf {
     dir
 }
 
+/// A live replay of `data` at 1× real time with latency traces and a 20 s alignment.
+fn live_args(data: &Path, rate: u32) -> Vec<String> {
+    [
+        "--dataset",
+        &data.display().to_string(),
+        "--speed",
+        "1",
+        "--set",
+        "run.trace=true",
+        "--set",
+        "nav.align.duration_s=20",
+        "--set",
+        &format!("nav.imu.rate_hz={rate}"),
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
 fn live_strapnav(rate: u32, data: &Path) -> Live {
-    let args = [
-        "--dataset".to_string(),
-        data.display().to_string(),
-        "--speed".into(),
-        "1".into(),
-        "--set".into(),
-        "run.trace=true".into(),
-        "--set".into(),
-        "nav.align.duration_s=20".into(),
-        "--set".into(),
-        format!("nav.imu.rate_hz={rate}"),
-    ];
+    let args = live_args(data, rate);
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = Instant::now();
     let run = Run::start(&format!("bench-live-{rate}"), PROFILE, &argv);
@@ -419,16 +426,7 @@ fn report_crowd(what: &str, alone: Vec<Crowd>, with: Vec<Crowd>) {
 }
 
 fn live_with_consumers(data: &Path, profile: &Path, others: usize) -> Crowd {
-    let args = [
-        "--dataset".to_string(),
-        data.display().to_string(),
-        "--speed".into(),
-        "1".into(),
-        "--set".into(),
-        "run.trace=true".into(),
-        "--set".into(),
-        "nav.align.duration_s=20".into(),
-    ];
+    let args = live_args(data, 100);
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = Instant::now();
     let run = Run::start(&format!("bench-crowd-{others}"), &profile.display().to_string(), &argv);
