@@ -143,3 +143,29 @@ mod tests {
         assert!(from_json::<GpsFix>(b"not json").is_err());
     }
 }
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+    use strapnav_msgs::ImuSample;
+
+    proptest! {
+        /// Every finite f64 and every integer comes back bit for bit; non-finite values as NaN.
+        #[test]
+        fn imu_samples_round_trip_exactly(t in any::<i64>(), seq in any::<u64>(), g in proptest::array::uniform3(any::<f64>()), a in proptest::array::uniform3(any::<f64>())) {
+            let m = ImuSample { t_ns: t, seq, gyro_rad_s: g, accel_m_s2: a, ..Default::default() };
+            let back: ImuSample = from_json(&to_json(&m).unwrap()).unwrap();
+            prop_assert_eq!((back.t_ns, back.seq), (t, seq));
+            for (x, y) in g.iter().chain(&a).zip(back.gyro_rad_s.iter().chain(&back.accel_m_s2)) {
+                if x.is_finite() { prop_assert_eq!(x.to_bits(), y.to_bits()); } else { prop_assert!(y.is_nan()); }
+            }
+        }
+
+        /// Any bytes: an error or a message, never a panic.
+        #[test]
+        fn any_bytes_are_an_answer(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+            let _ = from_json::<ImuSample>(&bytes);
+        }
+    }
+}

@@ -7,11 +7,19 @@ use strapnav_msgs::{self as m, Message, flags};
 use strapnav_node::log::LogWriter;
 use strapnav_record::{Recorded, from_log};
 
-fn tmp(name: &str) -> std::path::PathBuf {
+/// A scratch folder, removed when the test ends however it ends.
+struct Tmp(std::path::PathBuf);
+
+impl Drop for Tmp {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tmp(name: &str) -> Tmp {
     let d = std::env::temp_dir().join(format!("strapnav-record-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Tmp(d)
 }
 
 fn same<M: Message>(a: &[M], b: &[M]) {
@@ -21,7 +29,8 @@ fn same<M: Message>(a: &[M], b: &[M]) {
 
 #[test]
 fn every_topic_reads_back_as_written() {
-    let d = tmp("all");
+    let scratch = tmp("all");
+    let d = &scratch.0;
     let log = d.join("messages.log");
     let mut w = LogWriter::create(&log).unwrap();
     let imu: Vec<m::ImuSample> = (1..=50)
@@ -102,12 +111,12 @@ fn every_topic_reads_back_as_written() {
     assert_eq!((count("/strapnav/location"), count("/strapnav/pose")), (Some(48), Some(48)));
     assert_eq!(r.run_metadata().unwrap(), meta);
     assert_eq!(r.attachment("run.toml").unwrap().as_deref(), Some(&b"[bus]\n"[..]));
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
 fn a_cut_log_gives_the_recording_of_what_it_holds_and_says_so() {
-    let d = tmp("cut");
+    let scratch = tmp("cut");
+    let d = &scratch.0;
     let log = d.join("messages.log");
     let mut w = LogWriter::create(&log).unwrap();
     for k in 1..=10 {
@@ -120,5 +129,4 @@ fn a_cut_log_gives_the_recording_of_what_it_holds_and_says_so() {
     let c = from_log(&log, &d.join("run.mcap"), BTreeMap::new(), &[]).unwrap();
     assert_eq!((c.frames, c.truncated), (9, true));
     assert_eq!(Recorded::open(&d.join("run.mcap")).unwrap().messages::<m::ImuSample>().unwrap().0.len(), 9);
-    let _ = std::fs::remove_dir_all(&d);
 }

@@ -308,3 +308,23 @@ pub fn import(src: &Path, out: &Path, o: &Ros2Options) -> Result<ImportSummary, 
     }
     Ok(sum)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Whatever bytes a bag holds, decoding them as any sensor message is an answer, not a panic.
+        #[test]
+        fn any_bytes_decode_or_fail_cleanly(bytes in proptest::collection::vec(any::<u8>(), 0..600), k in 0usize..4) {
+            let schema = [IMU, NAVSATFIX, MAGNETIC_FIELD, FLUID_PRESSURE][k];
+            let axes: AxisMap = FLU_TO_FRD.parse().unwrap();
+            let _ = decode(schema, &bytes, &axes);
+            // and with a valid little-endian header in front
+            let mut b = vec![0, 1, 0, 0];
+            b.extend(&bytes);
+            let _ = decode(schema, &b, &axes);
+        }
+    }
+}
