@@ -130,7 +130,7 @@ impl Bus {
     /// The acknowledgement topic: every process of the run publishes and subscribes it.
     fn ack_service(&self) -> Result<Services<Ack>, BusError> {
         // every process of the run and every watcher of it that subscribes with this crate
-        let ports = self.max_subscribers + MAX_NODES;
+        let ports = self.data_topic_nodes();
         self.open_services::<Ack>(Shape {
             buffer: ACK_BUFFER,
             ports,
@@ -139,6 +139,11 @@ impl Bus {
             dead_event: false,
             history: 0,
         })
+    }
+
+    /// Nodes a data topic admits: its subscribers' and [`MAX_NODES`] more (publishers, watchers).
+    pub(crate) fn data_topic_nodes(&self) -> usize {
+        self.max_subscribers + MAX_NODES
     }
 
     /// Whether `M`'s topic delivers losslessly in this run (`--fast`, and not a topic that
@@ -152,7 +157,7 @@ impl Bus {
         self.open_services::<M>(Shape {
             buffer: BUFFER,
             ports: self.max_subscribers,
-            nodes: self.max_subscribers + MAX_NODES,
+            nodes: self.data_topic_nodes(),
             safe_overflow: !self.lossless_for::<M>(),
             dead_event: true,
             history: M::HISTORY,

@@ -52,7 +52,7 @@ impl Bus {
             Ok(p) => p,
             Err(PublishSubscribeOpenError::DoesNotExist) => return Ok(None),
             Err(PublishSubscribeOpenError::ExceedsMaxNumberOfNodes) => {
-                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.max_subscribers + MAX_NODES });
+                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.data_topic_nodes() });
             }
             Err(e) => return Err(topic_err(M::TOPIC, "open the publish-subscribe service")(format!("{e:?}"))),
         };
@@ -60,7 +60,7 @@ impl Bus {
             Ok(e) => e,
             Err(EventOpenError::DoesNotExist) => return Ok(None),
             Err(EventOpenError::ExceedsMaxNumberOfNodes) => {
-                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.max_subscribers + MAX_NODES });
+                return Err(BusError::Full { topic: M::TOPIC, what: "node", max: self.data_topic_nodes() });
             }
             Err(e) => return Err(topic_err(M::TOPIC, "open the event service")(format!("{e:?}"))),
         };

@@ -33,6 +33,28 @@ fn opt(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
+/// Write `row` to the file `slot` opens on its first row (a dataset without a barometer or a
+/// magnetometer has no file for it); the first error is kept in `failed`.
+fn write_lazily<R: strapnav_io::Record>(
+    ds: &Dataset,
+    slot: &mut Option<strapnav_io::CsvWriter<R>>,
+    row: &R,
+    failed: &mut Option<RecordError>,
+) {
+    if slot.is_none() {
+        match ds.writer::<R>() {
+            Ok(w) => *slot = Some(w),
+            Err(e) => {
+                failed.get_or_insert(io_err(e));
+                return;
+            }
+        }
+    }
+    if let Some(w) = slot.as_mut() {
+        note(failed, w.write(row));
+    }
+}
+
 /// Keep the first write error (the pass stops at it).
 fn note(failed: &mut Option<RecordError>, r: Result<(), strapnav_io::CsvError>) {
     if let Err(e) = r {
@@ -88,25 +110,9 @@ pub fn to_dataset(rec: &Recorded, dir: &Path, name: &str) -> Result<Extracted, R
             },
             m::topics::BARO => match json::from_json::<m::BaroSample>(data) {
                 Ok(b) => {
-                    if baro.is_none() {
-                        match ds.writer::<BaroRow>() {
-                            Ok(w) => baro = Some(w),
-                            Err(e) => {
-                                failed.get_or_insert(io_err(e));
-                                return ControlFlow::Break(());
-                            }
-                        }
-                    }
-                    if let Some(w) = baro.as_mut() {
-                        note(
-                            &mut failed,
-                            w.write(&BaroRow {
-                                t: t_s(b.t_ns),
-                                pressure_pa: b.pressure_pa,
-                                temperature_c: opt(b.temperature_c),
-                            }),
-                        );
-                    }
+                    let row =
+                        BaroRow { t: t_s(b.t_ns), pressure_pa: b.pressure_pa, temperature_c: opt(b.temperature_c) };
+                    write_lazily(&ds, &mut baro, &row, &mut failed);
                     x.baro += 1;
                 }
                 Err(_) => x.undecodable += 1,
@@ -114,18 +120,7 @@ pub fn to_dataset(rec: &Recorded, dir: &Path, name: &str) -> Result<Extracted, R
             m::topics::MAG => match json::from_json::<m::MagSample>(data) {
                 Ok(s) if s.flags & flags::DEVICE_FAULT != 0 => x.mag_flagged += 1,
                 Ok(s) => {
-                    if mag.is_none() {
-                        match ds.writer::<MagRow>() {
-                            Ok(w) => mag = Some(w),
-                            Err(e) => {
-                                failed.get_or_insert(io_err(e));
-                                return ControlFlow::Break(());
-                            }
-                        }
-                    }
-                    if let Some(w) = mag.as_mut() {
-                        note(&mut failed, w.write(&MagRow { t: t_s(s.t_ns), flux_ut: s.flux_ut }));
-                    }
+                    write_lazily(&ds, &mut mag, &MagRow { t: t_s(s.t_ns), flux_ut: s.flux_ut }, &mut failed);
                     x.mag += 1;
                 }
                 Err(_) => x.undecodable += 1,

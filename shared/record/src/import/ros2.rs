@@ -126,6 +126,28 @@ fn decode(schema: &str, data: &[u8], axes: &AxisMap) -> Result<(i64, Sample), Cd
     Ok((stamp, s))
 }
 
+/// One sensor's file of the dataset from its samples (`required`: written even when empty, as
+/// `imu.csv` and `gps.csv` must be); the rows written.
+fn write_stream<R: strapnav_io::Record>(
+    ds: &Dataset,
+    samples: &[(f64, &Sample)],
+    required: bool,
+    row: impl Fn(f64, &Sample) -> Option<R>,
+) -> Result<u64, RecordError> {
+    let io = |e: &dyn std::fmt::Display| RecordError::Export(e.to_string());
+    if samples.is_empty() && !required {
+        return Ok(0);
+    }
+    let mut w = ds.writer::<R>().map_err(|e| io(&e))?;
+    let mut n = 0;
+    for r in samples.iter().filter_map(|(t, s)| row(*t, s)) {
+        w.write(&r).map_err(|e| io(&e))?;
+        n += 1;
+    }
+    w.finish().map_err(|e| io(&e))?;
+    Ok(n)
+}
+
 /// Import the ROS 2 bag `src` (an `.mcap` file, or a rosbag2 directory holding one) into the new
 /// dataset directory `out`.
 pub fn import(src: &Path, out: &Path, o: &Ros2Options) -> Result<ImportSummary, RecordError> {
@@ -230,7 +252,6 @@ pub fn import(src: &Path, out: &Path, o: &Ros2Options) -> Result<ImportSummary, 
     )
     .map_err(|e| RecordError::Export(e.to_string()))?;
     let t_s = |t: i64| (t - t0) as f64 / 1e9;
-    let io = |e: strapnav_io::CsvError| RecordError::Export(e.to_string());
     let mut repeated = 0u64;
     // each stream strictly increasing: a repeated stamp is one sample said twice
     let mut rows = |k: &str| -> Vec<(f64, &Sample)> {
@@ -248,44 +269,23 @@ pub fn import(src: &Path, out: &Path, o: &Ros2Options) -> Result<ImportSummary, 
     let gps_rows = rows("gps");
     let mag_rows = rows("mag");
     let baro_rows = rows("baro");
-    let mut w = ds.writer::<ImuRow>().map_err(|e| RecordError::Export(e.to_string()))?;
-    for (t, s) in &imu_rows {
-        if let Sample::Imu(g, a) = s {
-            w.write(&ImuRow { t: *t, gyro_rad_s: *g, accel_m_s2: *a }).map_err(io)?;
-            sum.imu_rows += 1;
-        }
-    }
-    w.finish().map_err(io)?;
-    let mut w = ds.writer::<GpsRow>().map_err(|e| RecordError::Export(e.to_string()))?;
-    let mut no_fix = 0;
-    for (t, s) in &gps_rows {
-        if let Sample::Fix(f) = s {
-            no_fix += u64::from(f.is_none());
-            w.write(&GpsRow { t: *t, fix: *f }).map_err(io)?;
-            sum.gps_rows += 1;
-        }
-    }
-    w.finish().map_err(io)?;
-    if !mag_rows.is_empty() {
-        let mut w = ds.writer::<MagRow>().map_err(|e| RecordError::Export(e.to_string()))?;
-        for (t, s) in &mag_rows {
-            if let Sample::Mag(b) = s {
-                w.write(&MagRow { t: *t, flux_ut: *b }).map_err(io)?;
-                sum.mag_rows += 1;
-            }
-        }
-        w.finish().map_err(io)?;
-    }
-    if !baro_rows.is_empty() {
-        let mut w = ds.writer::<BaroRow>().map_err(|e| RecordError::Export(e.to_string()))?;
-        for (t, s) in &baro_rows {
-            if let Sample::Baro(p) = s {
-                w.write(&BaroRow { t: *t, pressure_pa: *p, temperature_c: None }).map_err(io)?;
-                sum.baro_rows += 1;
-            }
-        }
-        w.finish().map_err(io)?;
-    }
+    sum.imu_rows = write_stream(&ds, &imu_rows, true, |t, s| match s {
+        Sample::Imu(g, a) => Some(ImuRow { t, gyro_rad_s: *g, accel_m_s2: *a }),
+        _ => None,
+    })?;
+    sum.gps_rows = write_stream(&ds, &gps_rows, true, |t, s| match s {
+        Sample::Fix(fix) => Some(GpsRow { t, fix: *fix }),
+        _ => None,
+    })?;
+    let no_fix = gps_rows.iter().filter(|(_, s)| matches!(s, Sample::Fix(None))).count();
+    sum.mag_rows = write_stream(&ds, &mag_rows, false, |t, s| match s {
+        Sample::Mag(b) => Some(MagRow { t, flux_ut: *b }),
+        _ => None,
+    })?;
+    sum.baro_rows = write_stream(&ds, &baro_rows, false, |t, s| match s {
+        Sample::Baro(p) => Some(BaroRow { t, pressure_pa: *p, temperature_c: None }),
+        _ => None,
+    })?;
     let topic_of =
         |s: &str| wanted.iter().find(|(_, (k, _))| *k == s).map(|(t, _)| t.clone()).unwrap_or_else(|| "—".into());
     sum.notes.push(format!(
